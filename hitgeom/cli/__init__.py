@@ -1,0 +1,54 @@
+"""The ``hitgeom`` command line.
+
+Each subcommand is one module in this package exposing ``NAME``, ``HELP``, ``add_arguments(parser)``
+and ``run(args) -> int``; adding a command means adding a module and listing it in
+:data:`COMMANDS`. The CLI is a thin layer: parse, call the public API, write files. Bad input
+raises ``ValueError`` (or ``OSError`` for files) in the API; here it becomes a one-line message on
+stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .._version import __version__
+
+#: subcommand modules, in the order ``hitgeom --help`` lists them
+COMMANDS = ("info",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hitgeom",
+        description="Estimate heterotypic interfacial tension from the 3D geometry of cells.",
+    )
+    parser.add_argument("--version", action="version", version=f"hitgeom {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        mod = importlib.import_module(f".{name}", __name__)
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on usage errors, 0 on --help / --version
+        return int(exc.code or 0)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except (ValueError, OSError) as exc:
+        print(f"hitgeom {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hitgeom {args.command}: interrupted", file=sys.stderr)
+        return 130

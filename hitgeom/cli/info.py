@@ -1,0 +1,81 @@
+"""``hitgeom info``: versions, numba threading, bundled data."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import platform
+
+NAME = "info"
+HELP = "Show versions of hitgeom and its dependencies, numba's threading layer and the bundled data."
+
+_PACKAGES = ("numpy", "scipy", "numba", "llvmlite", "pandas", "freud")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def collect() -> dict:
+    """The ``hitgeom info`` report as a dict."""
+    from .. import __version__
+    from ..data import BUNDLED, bundled
+
+    versions = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            versions[name] = importlib.import_module(name).__version__
+        except ImportError:
+            versions[name] = None
+    import numba
+
+    threading = _threading_layer()
+    files = bundled()
+    return {
+        "hitgeom": __version__,
+        "platform": platform.platform(),
+        "versions": versions,
+        "numba": {"threads": numba.config.NUMBA_NUM_THREADS, "threading_layer": threading},
+        "bundled_data": {
+            name: {"path": str(p), "exists": p.exists(), "bytes": p.stat().st_size if p.exists() else None,
+                   "description": BUNDLED[name]}
+            for name, p in files.items()
+        },
+    }
+
+
+def _threading_layer() -> str:
+    """Run a tiny parallel kernel so numba picks its threading layer, and report it."""
+    import numba
+    import numpy as np
+
+    @numba.njit(parallel=True, cache=False)
+    def _probe(x):
+        s = 0.0
+        for i in numba.prange(x.shape[0]):
+            s += x[i]
+        return s
+
+    try:
+        _probe(np.ones(8))
+        return numba.threading_layer()
+    except Exception as exc:  # pragma: no cover - depends on the installed threading libraries
+        return f"unavailable ({exc})"
+
+
+def run(args) -> int:
+    report = collect()
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"hitgeom {report['hitgeom']}  ({report['platform']})")
+    print("versions:")
+    for k, v in report["versions"].items():
+        print(f"  {k:10s} {v if v is not None else 'not installed'}")
+    nb = report["numba"]
+    print(f"numba: {nb['threads']} threads, threading layer {nb['threading_layer']}")
+    print("bundled data:")
+    for name, d in report["bundled_data"].items():
+        state = f"{d['bytes']} bytes" if d["exists"] else "MISSING"
+        print(f"  {name}: {d['description']} [{state}]")
+    return 0

@@ -1,0 +1,31 @@
+"""Test systems and bundled data: lattices and random points at unit mean cell volume, and the
+data files shipped with hitgeom (:func:`bundled`, :func:`path`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .lattices import bcc, fcc, hcp, hexagonal_prisms, random_points, simple_cubic
+
+_FILES = Path(__file__).parent / "files"
+
+#: name -> one-line description of every bundled data file
+BUNDLED = {
+    "plantseg_sample_ovule.h5": "segmented Arabidopsis ovule, 32x128x128 labels, 50 cells, "
+    "spacing (0.235, 0.15, 0.15) um (PlantSeg, MIT)",
+}
+
+
+def path(name: str) -> Path:
+    """Path of a bundled data file (see :data:`BUNDLED`)."""
+    if name not in BUNDLED:
+        raise ValueError(f"no bundled data file {name!r}; available: {', '.join(sorted(BUNDLED))}")
+    return _FILES / name
+
+
+def bundled() -> dict[str, Path]:
+    """All bundled data files, name -> path."""
+    return {name: _FILES / name for name in BUNDLED}
+
+
+__all__ = ["BUNDLED", "bcc", "bundled", "fcc", "hcp", "hexagonal_prisms", "path", "random_points", "simple_cubic"]

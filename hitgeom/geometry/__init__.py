@@ -1,0 +1,12 @@
+"""Exact periodic 3D Voronoi geometry with analytic gradients.
+
+The entry point is :func:`tessellate`, which returns a :class:`Tessellation`: per-cell volumes,
+surface areas, face counts, centroids and gyration tensors, per-facet pairs, periodic shifts,
+areas, centroids, normals and vertex rings, and sparse gradients of volumes, surface areas and
+facet areas with respect to every point.
+"""
+
+from .sparse import SparseGradient
+from .tessellation import ZERO_AREA_TOL, Tessellation, tessellate
+
+__all__ = ["SparseGradient", "Tessellation", "ZERO_AREA_TOL", "tessellate"]

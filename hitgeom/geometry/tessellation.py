@@ -1,0 +1,409 @@
+"""The periodic 3D Voronoi tessellation of cell centres, with exact geometry and gradients."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels as K
+from ._triangulate import triangulate
+from ._validate import as_box, as_points, wrap
+from .sparse import SparseGradient
+
+#: Facets with area at most this times (mean spacing)^2 count as zero-area (degenerate) facets.
+ZERO_AREA_TOL = 1e-12
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    a.setflags(write=False)
+    return a
+
+
+class Tessellation:
+    """Periodic Voronoi tessellation of N points in a box (build it with :func:`tessellate`).
+
+    Cell quantities are indexed like the points; facet quantities run over the F facets, each
+    periodic facet listed once. Lengths are in the units of the points (hitgeom's simulations
+    use the mean cell volume as unit volume, so lengths are in units of l0 = (V/N)^(1/3)).
+
+    Attributes
+    ----------
+    points : (N, 3) float ndarray
+        The points wrapped into [0, L).
+    box : (3,) float ndarray
+        Box side lengths (Lx, Ly, Lz).
+    volumes : (N,) float ndarray
+        Cell volumes; they sum to the box volume.
+    areas : (N,) float ndarray
+        Cell surface areas (sum of the cell's facet areas).
+    n_faces : (N,) int ndarray
+        Number of facets of non-zero area of each cell.
+    centroids : (N, 3) float ndarray
+        Cell centroids, in the periodic image of ``points[i]`` (not wrapped).
+    gyration_tensors : (N, 3, 3) float ndarray
+        Second moment of each polyhedron about its centroid per unit volume,
+        ``G = (1/V) int (x - c)(x - c)^T dV`` (units length^2). Its largest eigenvector is the
+        cell's long axis.
+    shape_indices : (N,) float ndarray
+        ``areas / volumes**(2/3)``.
+    facet_pairs : (F, 2) int ndarray
+        The two cells of each facet, ``i <= j`` (``i == j`` when a cell touches its own image,
+        as in very small systems).
+    facet_shifts : (F, 3) int ndarray
+        The facet separates cell i from the image of cell j at ``points[j] + box * shift``.
+    facet_areas : (F,) float ndarray
+    facet_centroids : (F, 3) float ndarray
+        In the frame of cell i (near ``points[i]``).
+    facet_normals : (F, 3) float ndarray
+        Unit normals pointing from cell i towards cell j.
+    facet_zero_area : (F,) bool ndarray
+        Facets whose area is at most ``ZERO_AREA_TOL`` l0^2: the degenerate facets of lattices
+        with 5+ cospherical points. They carry no neighbour relation and no gradient.
+    """
+
+    def __init__(self, points: np.ndarray, box: np.ndarray, *, zero_area_tol: float = ZERO_AREA_TOL):
+        self._box = box
+        self._points = points
+        n = points.shape[0]
+        tri = triangulate(points, box)
+        self._tri = tri
+        fa, fb, ptr, ring, n_open = K.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
+        if n_open:  # pragma: no cover - the verified shell makes every ring around an original closed
+            raise RuntimeError(f"{n_open} Voronoi facets around original points are open")
+        spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
+        self._spacing = spacing
+        self._zero_tol = zero_area_tol * spacing**2
+        avec, area, cen, nrm = K.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
+        vol, surf, nf, m1, m2 = K.cell_moments(
+            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol
+        )
+        self._fa, self._fb, self._ptr, self._ring = fa, fb, ptr, ring
+        self._avec = avec
+        self._facet_areas = _readonly(area)
+        self._facet_centroids = _readonly(cen)
+        self._facet_normals = _readonly(nrm)
+        self._facet_pairs = _readonly(np.stack([fa, tri.idx[fb]], axis=1))
+        self._facet_shifts = _readonly(tri.shifts[fb].copy())
+        self._volumes = _readonly(vol)
+        self._areas = _readonly(surf)
+        self._n_faces = _readonly(nf)
+        c = m1 / vol[:, None]
+        self._centroids = _readonly(points + c)
+        self._gyration = _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :])
+        self._grad = None
+        self._neighbors = None
+        self._vertices = None
+
+    # ------------------------------------------------------------------ basic data
+    @property
+    def points(self) -> np.ndarray:
+        return self._points
+
+    @property
+    def box(self) -> np.ndarray:
+        return self._box
+
+    @property
+    def n_cells(self) -> int:
+        return int(self._points.shape[0])
+
+    @property
+    def n_facets(self) -> int:
+        return int(self._facet_areas.shape[0])
+
+    @property
+    def spacing(self) -> float:
+        """Mean point spacing l0 = (box volume / N)^(1/3)."""
+        return self._spacing
+
+    # ------------------------------------------------------------------ cells
+    @property
+    def volumes(self) -> np.ndarray:
+        return self._volumes
+
+    @property
+    def areas(self) -> np.ndarray:
+        return self._areas
+
+    @property
+    def n_faces(self) -> np.ndarray:
+        return self._n_faces
+
+    @property
+    def centroids(self) -> np.ndarray:
+        return self._centroids
+
+    @property
+    def gyration_tensors(self) -> np.ndarray:
+        return self._gyration
+
+    @property
+    def shape_indices(self) -> np.ndarray:
+        return self._areas / self._volumes ** (2.0 / 3.0)
+
+    def _neighbor_csr(self):
+        if self._neighbors is None:
+            keep = ~self.facet_zero_area
+            i, j = self._facet_pairs[keep, 0], self._facet_pairs[keep, 1]
+            rows = np.concatenate([i, j])
+            cols = np.concatenate([j, i])
+            key = np.unique(rows * self.n_cells + cols)
+            rows, cols = np.divmod(key, self.n_cells)
+            offsets = np.zeros(self.n_cells + 1, dtype=np.int64)
+            np.add.at(offsets, rows + 1, 1)
+            self._neighbors = (_readonly(np.cumsum(offsets)), _readonly(cols))
+        return self._neighbors
+
+    @property
+    def neighbor_offsets(self) -> np.ndarray:
+        """(N + 1,) offsets into :attr:`neighbor_indices` (CSR)."""
+        return self._neighbor_csr()[0]
+
+    @property
+    def neighbor_indices(self) -> np.ndarray:
+        """Distinct neighbours of every cell through facets of non-zero area, sorted, in CSR
+        form; a cell that touches its own periodic image lists itself."""
+        return self._neighbor_csr()[1]
+
+    def neighbors(self, i: int) -> np.ndarray:
+        """Sorted distinct neighbours of cell ``i``."""
+        off, ind = self._neighbor_csr()
+        return ind[off[i] : off[i + 1]]
+
+    # ------------------------------------------------------------------ facets
+    @property
+    def facet_pairs(self) -> np.ndarray:
+        return self._facet_pairs
+
+    @property
+    def facet_shifts(self) -> np.ndarray:
+        return self._facet_shifts
+
+    @property
+    def facet_areas(self) -> np.ndarray:
+        return self._facet_areas
+
+    @property
+    def facet_centroids(self) -> np.ndarray:
+        return self._facet_centroids
+
+    @property
+    def facet_normals(self) -> np.ndarray:
+        return self._facet_normals
+
+    @property
+    def facet_zero_area(self) -> np.ndarray:
+        return self._facet_areas <= self._zero_tol
+
+    def _vertex_csr(self):
+        if self._vertices is None:
+            tri = self._tri
+            used = tri.src[self._ring]
+            coords = tri.H[used]
+            # merge circumcentres that coincide (cospherical clusters): one vertex each
+            key = np.round(coords / (1e-9 * self._spacing)).astype(np.int64)
+            _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+            ids = inv.ravel()
+            verts = coords[first]
+            # drop consecutive repeats in each ring (cyclically)
+            fid = np.repeat(np.arange(self.n_facets), np.diff(self._ptr))
+            prev = np.empty_like(ids)
+            prev[1:] = ids[:-1]
+            starts = self._ptr[:-1]
+            ends = self._ptr[1:] - 1
+            prev[starts] = ids[ends]
+            keep = ids != prev
+            # a ring whose vertices all coincide keeps one vertex
+            lone = np.zeros(self.n_facets, dtype=bool)
+            np.logical_or.at(lone, fid, keep)
+            keep[starts[~lone]] = True
+            offsets = np.zeros(self.n_facets + 1, dtype=np.int64)
+            np.add.at(offsets, fid[keep] + 1, 1)
+            self._vertices = (_readonly(verts), _readonly(np.cumsum(offsets)), _readonly(ids[keep]))
+        return self._vertices
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """(V, 3) Voronoi vertices (coincident circumcentres merged), unwrapped near the box."""
+        return self._vertex_csr()[0]
+
+    @property
+    def facet_vertex_offsets(self) -> np.ndarray:
+        """(F + 1,) offsets into :attr:`facet_vertex_indices`."""
+        return self._vertex_csr()[1]
+
+    @property
+    def facet_vertex_indices(self) -> np.ndarray:
+        """Each facet's ring of vertex indices in cyclic order (CSR with
+        :attr:`facet_vertex_offsets`). Coordinates are in the frame of the facet's cell i."""
+        return self._vertex_csr()[2]
+
+    def facet_polygon(self, f: int) -> np.ndarray:
+        """(k, 3) vertices of facet ``f`` in cyclic order, in the frame of its cell i."""
+        verts, off, ids = self._vertex_csr()
+        return verts[ids[off[f] : off[f + 1]]]
+
+    # ------------------------------------------------------------------ gradients
+    def _gradients(self):
+        if self._grad is None:
+            tri = self._tri
+            n = self.n_cells
+            vr, vc, vv = K.volume_gradient(tri.P, tri.idx, self._fa, self._fb, self._facet_areas, self._facet_centroids)
+            ar, ac, av = K.facet_area_gradient(
+                tri.P, tri.H, tri.U, tri.S, tri.src, tri.idx, self._ptr, self._ring,
+                self._avec, self._facet_areas, self._zero_tol,
+            )
+            self._grad = (
+                SparseGradient(_readonly(vr), _readonly(vc), _readonly(vv), (n, n)),
+                SparseGradient(_readonly(ar), _readonly(ac), _readonly(av), (self.n_facets, n)),
+            )
+        return self._grad
+
+    def compute_gradients(self) -> "Tessellation":
+        """Compute the sparse gradients now (otherwise on first use); returns ``self``."""
+        self._gradients()
+        return self
+
+    @property
+    def volume_gradient(self) -> SparseGradient:
+        """d volume_i / d point_k, rows = cells (closed form, four entries per facet)."""
+        return self._gradients()[0]
+
+    @property
+    def facet_area_gradient(self) -> SparseGradient:
+        """d area_f / d point_k, rows = facets (chain rule through the Voronoi vertices)."""
+        return self._gradients()[1]
+
+    @property
+    def area_gradient(self) -> SparseGradient:
+        """d surface_i / d point_k, rows = cells (sum of the cell's facet-area gradients)."""
+        g = self.facet_area_gradient
+        pairs = self._facet_pairs
+        rows = np.concatenate([pairs[g.rows, 0], pairs[g.rows, 1]])
+        return SparseGradient(
+            rows, np.concatenate([g.cols, g.cols]), np.concatenate([g.values, g.values]),
+            (self.n_cells, self.n_cells),
+        )
+
+    def gradient(self, volume_weights=None, area_weights=None, facet_weights=None) -> np.ndarray:
+        """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f``, in O(N).
+
+        This is how an energy that depends on volumes, cell surfaces and facet areas gets its
+        forces: for the Voronoi model, ``wv = 2 kv (v - 1)``, ``ws = 2 (s - s0)`` and
+        ``wf = sigma`` on heterotypic facets; forces are minus the result.
+
+        Parameters
+        ----------
+        volume_weights : (N,) array_like, optional
+        area_weights : (N,) array_like, optional
+        facet_weights : (F,) array_like, optional
+        """
+        n, f = self.n_cells, self.n_facets
+
+        def arr(w, m, name):
+            if w is None:
+                return np.zeros(m)
+            w = np.ascontiguousarray(w, dtype=np.float64)
+            if w.shape != (m,):
+                raise ValueError(f"{name} must have shape ({m},); got {w.shape}")
+            return w
+
+        wv = arr(volume_weights, n, "volume_weights")
+        ws = arr(area_weights, n, "area_weights")
+        wf = arr(facet_weights, f, "facet_weights")
+        gv, ga = self._gradients()
+        return K.contract(
+            n, self._facet_pairs[:, 0].copy(), self._facet_pairs[:, 1].copy(),
+            gv.rows, gv.cols, gv.values, ga.rows, ga.cols, ga.values, wv, ws, wf,
+        )
+
+    # ------------------------------------------------------------------ tables
+    def cell_table(self):
+        """Per-cell table (pandas DataFrame): position, volume, area, faces, centroid, shape index."""
+        import pandas as pd
+
+        g = self._gyration
+        return pd.DataFrame(
+            {
+                "x": self._points[:, 0], "y": self._points[:, 1], "z": self._points[:, 2],
+                "volume": self._volumes, "area": self._areas, "n_faces": self._n_faces,
+                "shape_index": self.shape_indices,
+                "centroid_x": self._centroids[:, 0], "centroid_y": self._centroids[:, 1],
+                "centroid_z": self._centroids[:, 2],
+                "gxx": g[:, 0, 0], "gyy": g[:, 1, 1], "gzz": g[:, 2, 2],
+                "gxy": g[:, 0, 1], "gxz": g[:, 0, 2], "gyz": g[:, 1, 2],
+            }
+        )
+
+    def facet_table(self):
+        """Per-facet table (pandas DataFrame): cells, shift, area, centroid, normal, zero flag."""
+        import pandas as pd
+
+        p, s, c, n = self._facet_pairs, self._facet_shifts, self._facet_centroids, self._facet_normals
+        return pd.DataFrame(
+            {
+                "i": p[:, 0], "j": p[:, 1], "shift_x": s[:, 0], "shift_y": s[:, 1], "shift_z": s[:, 2],
+                "area": self._facet_areas,
+                "centroid_x": c[:, 0], "centroid_y": c[:, 1], "centroid_z": c[:, 2],
+                "normal_x": n[:, 0], "normal_y": n[:, 1], "normal_z": n[:, 2],
+                "zero_area": self.facet_zero_area,
+            }
+        )
+
+    @property
+    def diagnostics(self) -> dict:
+        """How the triangulation was built: image padding, extended point count, flat
+        tetrahedra merged, Qhull options."""
+        tri = self._tri
+        return {
+            "image_width": tri.width,
+            "n_extended_points": int(tri.P.shape[0]),
+            "n_tetrahedra": int(tri.S.shape[0]),
+            "n_flat_tetrahedra": tri.n_flat,
+            "qhull_options": tri.qhull_options,
+        }
+
+    def __repr__(self) -> str:
+        L = ", ".join(f"{v:g}" for v in self._box)
+        return f"<Tessellation of {self.n_cells} cells, {self.n_facets} facets, box ({L})>"
+
+
+def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = ZERO_AREA_TOL) -> Tessellation:
+    """Periodic 3D Voronoi tessellation of ``points`` in ``box``.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like of float
+        Cell centres. Points outside [0, L) are wrapped into the box.
+    box : float or (3,) array_like of float
+        Cubic side length or (Lx, Ly, Lz).
+    gradients : bool, optional
+        Compute the sparse volume, surface and facet-area gradients now (they are otherwise
+        computed on first use).
+    zero_area_tol : float, optional
+        Facets with area at most ``zero_area_tol * l0**2`` count as zero-area facets.
+
+    Returns
+    -------
+    Tessellation
+
+    Raises
+    ------
+    ValueError
+        For a bad shape, NaN or infinite coordinates, a non-positive box or coincident points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from hitgeom.geometry import tessellate
+    >>> rng = np.random.default_rng(0)
+    >>> t = tessellate(rng.uniform(0, 4, (64, 3)), 4.0)
+    >>> round(float(t.volumes.sum()), 10)
+    64.0
+    """
+    b = as_box(box)
+    p = wrap(as_points(points), b)
+    t = Tessellation(p, b, zero_area_tol=zero_area_tol)
+    if gradients:
+        t.compute_gradients()
+    return t
