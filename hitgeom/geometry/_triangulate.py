@@ -16,11 +16,15 @@ FLAT_TOL = 1e-10
 #: Qhull options tried in turn; the joggled one only if the exact one reports a precision error.
 QHULL_OPTIONS = ("Qbb Qz", "Qbb Qz QJ")
 #: Initial image padding, in mean point spacings; grown by GROWTH until the triangulation
-#: verifies. Delaunay neighbours of Poisson points reach ~2.2 spacings, so a thinner start
-#: fails (and pays for a second Qhull run) on most configurations of N >= 512.
+#: verifies. Delaunay neighbours of Poisson points near the box faces reach 2.2-2.5 spacings
+#: and grow slowly with N (the extreme of more boundary cells). Measured first widths that
+#: verify: N = 512, 8 seeds: 2.25 (7), 2.5 (1); N = 4096, 9 seeds: 2.25 (5), 2.5 (3), 2.75 (1);
+#: N = 32768: 2.5. Every failed width costs a whole Qhull run, so large N starts wider.
 INITIAL_WIDTH = 2.25
-GROWTH = 0.5
-MAX_TRIES = 12
+LARGE_N = 2048
+INITIAL_WIDTH_LARGE_N = 2.75
+GROWTH = 0.25
+MAX_TRIES = 24
 
 
 @dataclass(frozen=True)
@@ -84,7 +88,7 @@ def triangulate(points: np.ndarray, box: np.ndarray) -> Triangulation:
     """
     n = points.shape[0]
     spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
-    width = INITIAL_WIDTH * spacing
+    width = (INITIAL_WIDTH if n < LARGE_N else INITIAL_WIDTH_LARGE_N) * spacing
     nc = _grid(box, n)
     max_cells = int(max(64, 8 * nc.prod()))
     for _ in range(MAX_TRIES):
@@ -92,7 +96,7 @@ def triangulate(points: np.ndarray, box: np.ndarray) -> Triangulation:
         S, NB, opts = _qhull(P, points, box)
         H, U, D, E = K.circumcentres(P, S)
         src = K.flat_sources(S, NB, D, E, FLAT_TOL)
-        n_bad, need = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, n, max_cells)
+        n_bad, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, n, max_cells)
         if n_bad == 0:
             return Triangulation(
                 P=P, idx=idx, shifts=shifts, S=S, NB=NB, H=H, U=U, src=src, width=width,
