@@ -144,31 +144,57 @@ def _bin_points(X, box, nc):
 
 
 @njit(cache=True)
-def shell_violations(P, X, box, nc, lo, hi, S, H, src, N, max_cells):
+def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present):
     """Check that the Delaunay tetrahedra around the original points are those of the periodic set.
 
     A tetrahedron with an original vertex is Delaunay for the infinite periodic point set when
     its circumsphere holds no periodic image that was left out of the extended set ``P`` (the
     images outside the padded region ``[lo, hi)``). Spheres inside the region pass at once; the
-    others are searched on a periodic grid of the original points ``X``.
+    others are searched on a periodic grid of the original points ``X``. The originals are the
+    vertices ``first .. first + N - 1``; a tetrahedron that joins one to a vertex below ``first``
+    (a Bowyer-Watson super-vertex) is a fatal violation.
+
+    With ``check_present`` every such sphere is searched, and a present point strictly inside it
+    also counts as a (fatal) violation: the tetrahedra around the originals are then verified
+    to be Delaunay for the whole periodic set, whatever built them.
 
     Returns
     -------
     n_bad : int
-        Number of violating tetrahedra (including those without a usable circumcentre).
-    need : float
-        How far beyond the current padding the farthest offending image lies (0 if unknown).
+        Number of violating tetrahedra.
+    n_fatal : int
+        Of those, the ones no added image can mend: no usable circumcentre, a sphere too large to
+        search, or a vertex that is not a point of the periodic set (index >= len(idx)).
+    missing : (n_missing, 4) int64 ndarray
+        The left-out images found inside spheres, as (original index, shift x, y, z); an image
+        may be listed more than once.
     """
     counts, order = _bin_points(X, box, nc)
     n_bad = 0
-    need = 0.0
+    n_fatal = 0
     K = S.shape[0]
+    M = P.shape[0]
+    cap = 1024
+    missing = np.empty((cap, 4), dtype=np.int64)
+    n_missing = 0
+    g_lo = np.empty(3, dtype=np.int64)
+    g_hi = np.empty(3, dtype=np.int64)
+    last = first + N
     for t in range(K):
-        if S[t, 0] >= N and S[t, 1] >= N and S[t, 2] >= N and S[t, 3] >= N:
+        has_orig = False
+        foreign = False
+        for x in range(4):
+            v = S[t, x]
+            if first <= v < last:
+                has_orig = True
+            elif v < first or v >= M:
+                foreign = True
+        if not has_orig:
             continue
         s = src[t]
-        if s < 0:
+        if s < 0 or foreign:
             n_bad += 1
+            n_fatal += 1
             continue
         p = S[t, 0]
         r2 = 0.0
@@ -179,10 +205,8 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, N, max_cells):
         for d in range(3):
             if H[s, d] - r < lo[d] or H[s, d] + r >= hi[d]:
                 inside = False
-        if inside:
+        if inside and not check_present:
             continue
-        g_lo = np.empty(3, dtype=np.int64)
-        g_hi = np.empty(3, dtype=np.int64)
         ncells = 1
         for d in range(3):
             cs = box[d] / nc[d]
@@ -191,9 +215,11 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, N, max_cells):
             ncells *= g_hi[d] - g_lo[d] + 1
         if ncells > max_cells:
             n_bad += 1
+            n_fatal += 1
             continue
         r2_strict = r2 * (1.0 - 1e-10)
         bad = False
+        fatal = False
         for g0 in range(g_lo[0], g_hi[0] + 1):
             w0 = g0 % nc[0]
             s0 = (g0 - w0) // nc[0]
@@ -212,13 +238,27 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, N, max_cells):
                         dist2 = (y0 - H[s, 0]) ** 2 + (y1 - H[s, 1]) ** 2 + (y2 - H[s, 2]) ** 2
                         if dist2 >= r2_strict:
                             continue
-                        out = max(lo[0] - y0, y0 - hi[0], lo[1] - y1, y1 - hi[1], lo[2] - y2, y2 - hi[2])
-                        if out >= 0.0:
-                            bad = True
-                            need = max(need, out)
-        if bad:
+                        if not (y0 < lo[0] or y0 >= hi[0] or y1 < lo[1] or y1 >= hi[1]
+                                or y2 < lo[2] or y2 >= hi[2]):
+                            if check_present:
+                                fatal = True
+                            continue
+                        bad = True
+                        if n_missing == cap:
+                            grown = np.empty((2 * cap, 4), dtype=np.int64)
+                            grown[:cap] = missing
+                            missing = grown
+                            cap *= 2
+                        missing[n_missing, 0] = j
+                        missing[n_missing, 1] = s0
+                        missing[n_missing, 2] = s1
+                        missing[n_missing, 3] = s2
+                        n_missing += 1
+        if bad or fatal:
             n_bad += 1
-    return n_bad, need
+        if fatal:
+            n_fatal += 1
+    return n_bad, n_fatal, missing[:n_missing].copy()
 
 
 @njit(cache=True)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
+from . import _bowyer_watson as BW
 from . import _kernels as K
 from ._images import image_shell
 from ._validate import find_coincident
@@ -41,7 +42,8 @@ class Triangulation:
     src: np.ndarray  # (K,) tetrahedron whose circumcentre each tetrahedron uses
     width: float  # padding used
     n_flat: int  # flat tetrahedra mapped onto a neighbour
-    qhull_options: str
+    method: str  # "bowyer-watson" or "qhull <options>"
+    n_added_images: int = 0  # images added beyond the padding (Bowyer-Watson path)
 
 
 def _qhull(P: np.ndarray, points: np.ndarray, box: np.ndarray):
@@ -70,7 +72,7 @@ def _qhull(P: np.ndarray, points: np.ndarray, box: np.ndarray):
                 f"point {missing} was dropped by the triangulation (it nearly coincides with "
                 "another point): remove near-duplicate points"
             )
-        return S, np.ascontiguousarray(tri.neighbors, dtype=np.int64), opts
+        return S, np.ascontiguousarray(tri.neighbors, dtype=np.int64), f"qhull {opts}"
     raise ValueError(f"the Delaunay triangulation failed on these points: {last_error}")
 
 
@@ -79,8 +81,113 @@ def _grid(box: np.ndarray, n: int) -> np.ndarray:
     return np.maximum(1, np.floor(box / spacing)).astype(np.int64)
 
 
-def triangulate(points: np.ndarray, box: np.ndarray) -> Triangulation:
+#: image padding of the Bowyer-Watson path, in mean spacings: thin, since the left-out images
+#: that turn out to be Delaunay neighbours are found and inserted afterwards
+BW_WIDTH = 1.25
+BW_MAX_ROUNDS = 20
+#: the super-tetrahedron's vertices lie this many extents of the point cloud away
+BW_SUPER = 20.0
+
+
+def _finish(P, idx, shifts, S, NB, H, U, src, width, method, n_added=0) -> Triangulation:
+    return Triangulation(
+        P=P, idx=idx, shifts=shifts, S=S, NB=NB, H=H, U=U, src=src, width=width,
+        n_flat=int(np.count_nonzero(src != np.arange(len(S)))), method=method, n_added_images=n_added,
+    )
+
+
+def _strip_super(S, NB, n_tets):
+    """Drop the tetrahedra on the super-vertices 0..3 and renumber vertices from 0."""
+    S = S[:n_tets]
+    keep = (S >= 4).all(axis=1)
+    remap = np.full(n_tets + 1, -1, dtype=np.int64)
+    remap[:-1][keep] = np.arange(np.count_nonzero(keep))
+    nb = NB[:n_tets][keep]
+    nb = remap[np.where(nb >= 0, nb, n_tets)]
+    return np.ascontiguousarray(S[keep] - 4), np.ascontiguousarray(nb), keep
+
+
+def triangulate_bowyer_watson(points: np.ndarray, box: np.ndarray) -> Triangulation | None:
+    """The fast path: numba Bowyer-Watson on a thin image shell, then the left-out images that
+    the verification finds inside circumspheres are inserted until none is. Returns None when
+    its floating-point predicates could have produced an invalid triangulation (degenerate
+    input) or the result does not verify; the caller then uses Qhull."""
+    n = points.shape[0]
+    spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
+    width = BW_WIDTH * spacing
+    P, idx, shifts, lo, hi = image_shell(points, box, width)
+    centre = 0.5 * (lo + hi)
+    extent = float((hi - lo).max())
+    sup = centre + BW_SUPER * extent * np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], float)
+    V = np.ascontiguousarray(np.concatenate([sup, P]))
+    cap = 9 * len(V) + 1024
+    S, NB, C, R2 = BW.init(V, 0, cap)
+    order = BW.morton_order(P, lo, hi - lo, 10) + 4
+    status, n_tets, last = BW.insert(V, order, S, NB, C, R2, 1, 0)
+    if status != BW.OK:
+        return None
+    nc = _grid(box, n)
+    max_cells = int(max(64, 8 * nc.prod()))
+    # Bowyer-Watson never keeps a flat tetrahedron: every circumcentre is its own
+    def check(present: bool):
+        src = np.arange(n_tets, dtype=np.int64)
+        return K.shell_violations(V, points, box, nc, lo, hi, S[:n_tets], C[:n_tets], src, 4, n,
+                                  max_cells, present)
+
+    added: set[tuple[int, int, int, int]] = set()
+    for _ in range(BW_MAX_ROUNDS):
+        n_bad, n_fatal, missing = check(False)
+        if n_fatal:
+            return None
+        if n_bad == 0:
+            break
+        rows = [tuple(int(v) for v in row) for row in np.unique(missing, axis=0)]
+        new = [row for row in rows if row not in added]
+        if not new:
+            return None  # only present images reported: a rounding-level near-tie, let Qhull decide
+        added.update(new)
+        new_arr = np.array(new, dtype=np.int64)
+        pos = points[new_arr[:, 0]] + box * new_arr[:, 1:]
+        first_new = len(V)
+        V = np.ascontiguousarray(np.concatenate([V, pos]))
+        idx = np.concatenate([idx, new_arr[:, 0]])
+        shifts = np.ascontiguousarray(np.concatenate([shifts, new_arr[:, 1:]]))
+        if n_tets + 8 * len(new_arr) + 64 > S.shape[0]:
+            return None
+        status, n_tets, last = BW.insert(V, np.arange(first_new, len(V)), S, NB, C, R2, n_tets, last)
+        if status != BW.OK:
+            return None
+    else:
+        return None
+    # the full check: no point of the periodic set, present or not, inside any circumsphere
+    # around an original, so the stars of the originals are Delaunay whatever the predicates did
+    n_bad, _, _ = check(True)
+    if n_bad:
+        return None
+    S2, NB2, _ = _strip_super(S, NB, n_tets)
+    P = np.ascontiguousarray(V[4:])
+    H, U, D, E = K.circumcentres(P, S2)
+    src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)
+    return _finish(P, idx, shifts, S2, NB2, H, U, src, width, "bowyer-watson", len(added))
+
+
+def triangulate(points: np.ndarray, box: np.ndarray, method: str = "auto") -> Triangulation:
     """Delaunay triangulation of wrapped ``points`` in the periodic ``box``.
+
+    ``method`` is "auto" (hitgeom's Bowyer-Watson, falling back to Qhull where it cannot vouch
+    for its result) or "qhull".
+    """
+    if method not in ("auto", "qhull"):
+        raise ValueError(f"method must be 'auto' or 'qhull'; got {method!r}")
+    if method == "auto":
+        tri = triangulate_bowyer_watson(points, box)
+        if tri is not None:
+            return tri
+    return triangulate_qhull(points, box)
+
+
+def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
+    """Delaunay triangulation of wrapped ``points`` in the periodic ``box`` by Qhull.
 
     The padding of periodic images starts at INITIAL_WIDTH mean spacings and grows until every
     tetrahedron with an original vertex has a circumsphere free of the left-out images, which
@@ -96,12 +203,9 @@ def triangulate(points: np.ndarray, box: np.ndarray) -> Triangulation:
         S, NB, opts = _qhull(P, points, box)
         H, U, D, E = K.circumcentres(P, S)
         src = K.flat_sources(S, NB, D, E, FLAT_TOL)
-        n_bad, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, n, max_cells)
+        n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False)
         if n_bad == 0:
-            return Triangulation(
-                P=P, idx=idx, shifts=shifts, S=S, NB=NB, H=H, U=U, src=src, width=width,
-                n_flat=int(np.count_nonzero(src != np.arange(len(S)))), qhull_options=opts,
-            )
+            return _finish(P, idx, shifts, S, NB, H, U, src, width, opts)
         width += GROWTH * spacing
     raise ValueError(  # pragma: no cover - would need a pathological point set
         f"could not build a verified periodic triangulation (image padding grew to {width:.3g})"

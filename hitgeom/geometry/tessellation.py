@@ -61,22 +61,24 @@ class Tessellation:
         with 5+ cospherical points. They carry no neighbour relation and no gradient.
     """
 
-    def __init__(self, points: np.ndarray, box: np.ndarray, *, zero_area_tol: float = ZERO_AREA_TOL):
+    def __init__(self, points: np.ndarray, box: np.ndarray, *, zero_area_tol: float = ZERO_AREA_TOL,
+                 method: str = "auto"):
         self._box = box
         self._points = points
         n = points.shape[0]
-        tri = triangulate(points, box)
-        self._tri = tri
-        fa, fb, ptr, ring, n_open = K.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
-        if n_open:  # pragma: no cover - the verified shell makes every ring around an original closed
-            raise RuntimeError(f"{n_open} Voronoi facets around original points are open")
         spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
         self._spacing = spacing
         self._zero_tol = zero_area_tol * spacing**2
-        avec, area, cen, nrm = K.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
-        vol, surf, nf, m1, m2 = K.cell_moments(
-            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol
-        )
+        tri = triangulate(points, box, method)
+        built = self._geometry(tri)
+        if built is None:
+            # the fast path's triangulation did not close every cell: rebuild with Qhull
+            tri = triangulate(points, box, "qhull")
+            built = self._geometry(tri)
+            if built is None:  # pragma: no cover - Qhull's verified triangulation always closes
+                raise RuntimeError("the periodic Voronoi cells do not fill the box")
+        self._tri = tri
+        fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2 = built
         self._fa, self._fb, self._ptr, self._ring = fa, fb, ptr, ring
         self._avec = avec
         self._facet_areas = _readonly(area)
@@ -93,6 +95,21 @@ class Tessellation:
         self._grad = None
         self._neighbors = None
         self._vertices = None
+
+    def _geometry(self, tri):
+        """Facets and cells from a triangulation; None if the cells do not fill the box."""
+        n = self._points.shape[0]
+        fa, fb, ptr, ring, n_open = K.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
+        if n_open:
+            return None
+        avec, area, cen, nrm = K.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
+        vol, surf, nf, m1, m2 = K.cell_moments(
+            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol
+        )
+        box_volume = float(np.prod(self._box))
+        if not (vol > 0).all() or abs(vol.sum() - box_volume) > 1e-9 * box_volume:
+            return None
+        return fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2
 
     # ------------------------------------------------------------------ basic data
     @property
@@ -352,15 +369,16 @@ class Tessellation:
 
     @property
     def diagnostics(self) -> dict:
-        """How the triangulation was built: image padding, extended point count, flat
-        tetrahedra merged, Qhull options."""
+        """How the triangulation was built: method ("bowyer-watson" or Qhull and its options),
+        image padding, extended point count, images added beyond the padding, flat tetrahedra."""
         tri = self._tri
         return {
             "image_width": tri.width,
             "n_extended_points": int(tri.P.shape[0]),
             "n_tetrahedra": int(tri.S.shape[0]),
             "n_flat_tetrahedra": tri.n_flat,
-            "qhull_options": tri.qhull_options,
+            "n_added_images": tri.n_added_images,
+            "method": tri.method,
         }
 
     def __repr__(self) -> str:
@@ -368,7 +386,8 @@ class Tessellation:
         return f"<Tessellation of {self.n_cells} cells, {self.n_facets} facets, box ({L})>"
 
 
-def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = ZERO_AREA_TOL) -> Tessellation:
+def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = ZERO_AREA_TOL,
+               method: str = "auto") -> Tessellation:
     """Periodic 3D Voronoi tessellation of ``points`` in ``box``.
 
     Parameters
@@ -382,6 +401,11 @@ def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = Z
         computed on first use).
     zero_area_tol : float, optional
         Facets with area at most ``zero_area_tol * l0**2`` count as zero-area facets.
+    method : {"auto", "qhull"}, optional
+        Delaunay engine. "auto" uses hitgeom's numba Bowyer-Watson and falls back to Qhull
+        (``scipy.spatial.Delaunay``) wherever its floating-point predicates cannot vouch for
+        the result (degenerate lattices, near-ties); "qhull" always uses Qhull. Both give the
+        same tessellation.
 
     Returns
     -------
@@ -403,7 +427,7 @@ def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = Z
     """
     b = as_box(box)
     p = wrap(as_points(points), b)
-    t = Tessellation(p, b, zero_area_tol=zero_area_tol)
+    t = Tessellation(p, b, zero_area_tol=zero_area_tol, method=method)
     if gradients:
         t.compute_gradients()
     return t

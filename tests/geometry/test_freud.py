@@ -39,10 +39,11 @@ def our_pairs(t):
     return (m + m.T).tocsr()
 
 
+@pytest.mark.parametrize("method", ["auto", "qhull"])
 @pytest.mark.parametrize("n", [64, 512, 4096])
-def test_random_points_match_freud(n):
+def test_random_points_match_freud(n, method):
     points, box = data.random_points(n, seed=n)
-    t = tessellate(points, box)
+    t = tessellate(points, box, method=method)
     v, theirs = freud_voronoi(points, box)
     ours = our_pairs(t)
     np.testing.assert_allclose(t.volumes, v.volumes, rtol=1e-5)

@@ -17,10 +17,11 @@ CASES = [
 ]
 
 
+@pytest.mark.parametrize("method", ["auto", "qhull"])
 @pytest.mark.parametrize("name,make,n,s_ref,faces", CASES, ids=[c[0] for c in CASES])
-def test_lattice_cells_exact(name, make, n, s_ref, faces):
+def test_lattice_cells_exact(name, make, n, s_ref, faces, method):
     points, box = make(n)
-    t = tessellate(points, box)
+    t = tessellate(points, box, method=method)
     np.testing.assert_allclose(t.volumes, 1.0, rtol=0, atol=1e-10)
     np.testing.assert_allclose(t.shape_indices, t.shape_indices[0], rtol=0, atol=1e-10)
     assert abs(t.shape_indices[0] - s_ref) < 5e-5  # reference values are given to 4 decimals

@@ -79,3 +79,14 @@ def test_permutation_permutes_results(cfg, seed):
     p0 = {tuple(sorted(p)) for p in t0.facet_pairs[~t0.facet_zero_area]}
     p1 = {tuple(sorted(perm[p])) for p in t1.facet_pairs[~t1.facet_zero_area]}
     assert p0 == p1
+
+
+@given(configurations())
+def test_engines_agree(cfg):
+    """hitgeom's Bowyer-Watson (with its Qhull fallback) and Qhull give the same cells."""
+    pts, box = cfg
+    a = tessellate(pts, box)
+    b = tessellate(pts, box, method="qhull")
+    np.testing.assert_allclose(a.volumes, b.volumes, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(a.areas, b.areas, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(a.n_faces, b.n_faces)

@@ -15,23 +15,25 @@ def load(case):
     return dict(np.load(DATA / f"case{case}.npz"))
 
 
+@pytest.mark.parametrize("method", ["auto", "qhull"])
 @pytest.mark.parametrize("case", CASES)
-def test_cells_match(case):
+def test_cells_match(case, method):
     d = load(case)
-    t = tessellate(d["positions"], float(d["box_L"]))
+    t = tessellate(d["positions"], float(d["box_L"]), method=method)
     np.testing.assert_allclose(t.volumes, d["volumes"], rtol=1e-9, atol=0)
     np.testing.assert_allclose(t.areas, d["areas"], rtol=1e-9, atol=0)
     np.testing.assert_array_equal(t.n_faces, d["nfaces"])
 
 
+@pytest.mark.parametrize("method", ["auto", "qhull"])
 @pytest.mark.parametrize("case", CASES)
-def test_facets_match_with_shifts(case):
+def test_facets_match_with_shifts(case, method):
     """Every facet, keyed by (i, j, periodic shift), including those that do not join nearest
     periodic images (two in the L = 4 cases)."""
     d = load(case)
     L = float(d["box_L"])
     p = d["positions"]
-    t = tessellate(p, L)
+    t = tessellate(p, L, method=method)
     # the reference shifts refer to the unwrapped input positions; ours to wrapped ones
     wrap_shift = np.floor(p / L).astype(int)
     ref = {}

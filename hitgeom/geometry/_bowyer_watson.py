@@ -1,0 +1,355 @@
+"""Incremental 3D Delaunay triangulation (Bowyer-Watson) in numba.
+
+The fast path of :func:`hitgeom.geometry._triangulate.triangulate`: points are inserted in a
+spatial (Morton) order into a triangulation that starts as one huge tetrahedron, so no hull
+handling is needed and later points (missing periodic images) can be added at any time. Its
+floating-point predicates are not exact; every failure that could leave an invalid
+triangulation (a cavity that is not star-shaped, a walk that does not end, a flat new
+tetrahedron) is detected and reported, and the caller then falls back to Qhull. Degenerate
+lattices usually take that fallback.
+
+State arrays (capacity ``cap`` tetrahedra): ``S`` (cap, 4) vertices, ``NB`` (cap, 4) neighbours
+(``NB[t, k]`` opposite vertex k, -1 outside the super-tetrahedron), ``C`` (cap, 3) circumcentres,
+``R2`` (cap,) squared circumradii (-1 for flat tetrahedra: never in a cavity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+OK = 0
+FAIL_WALK = 1
+FAIL_STAR = 2
+FAIL_CAPACITY = 3
+FAIL_FLAT = 4
+FAIL_TOPOLOGY = 5
+
+#: relative orientation threshold (6 V / longest edge^3) under which a new tetrahedron is flat
+_FLAT = 1e-12
+#: largest cavity (tetrahedra) handled; larger ones report FAIL_CAPACITY
+_TMP = 4096
+
+
+@njit(cache=True, inline="always")
+def _orient(V, a, b, c, d):
+    ax = V[b, 0] - V[a, 0]
+    ay = V[b, 1] - V[a, 1]
+    az = V[b, 2] - V[a, 2]
+    bx = V[c, 0] - V[a, 0]
+    by = V[c, 1] - V[a, 1]
+    bz = V[c, 2] - V[a, 2]
+    cx = V[d, 0] - V[a, 0]
+    cy = V[d, 1] - V[a, 1]
+    cz = V[d, 2] - V[a, 2]
+    return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+
+
+@njit(cache=True, inline="always")
+def _flat_scale(V, a, b, c, d):
+    """Orientation below which the tetrahedron (a, b, c, d) counts as flat: _FLAT times the
+    cube of its longest edge from ``a`` (the criterion of :func:`_circumsphere`)."""
+    e = 0.0
+    for w in (b, c, d):
+        x = (V[w, 0] - V[a, 0]) ** 2 + (V[w, 1] - V[a, 1]) ** 2 + (V[w, 2] - V[a, 2]) ** 2
+        e = max(e, x)
+    return _FLAT * e * np.sqrt(e)
+
+
+@njit(cache=True)
+def _circumsphere(V, S, C, R2, t):
+    p0 = S[t, 0]
+    ax = V[S[t, 1], 0] - V[p0, 0]
+    ay = V[S[t, 1], 1] - V[p0, 1]
+    az = V[S[t, 1], 2] - V[p0, 2]
+    bx = V[S[t, 2], 0] - V[p0, 0]
+    by = V[S[t, 2], 1] - V[p0, 1]
+    bz = V[S[t, 2], 2] - V[p0, 2]
+    cx = V[S[t, 3], 0] - V[p0, 0]
+    cy = V[S[t, 3], 1] - V[p0, 1]
+    cz = V[S[t, 3], 2] - V[p0, 2]
+    bcx = by * cz - bz * cy
+    bcy = bz * cx - bx * cz
+    bcz = bx * cy - by * cx
+    cax = cy * az - cz * ay
+    cay = cz * ax - cx * az
+    caz = cx * ay - cy * ax
+    abx = ay * bz - az * by
+    aby = az * bx - ax * bz
+    abz = ax * by - ay * bx
+    d = ax * bcx + ay * bcy + az * bcz
+    na = ax * ax + ay * ay + az * az
+    nb = bx * bx + by * by + bz * bz
+    nc = cx * cx + cy * cy + cz * cz
+    e = max(na, nb, nc)
+    if d <= _FLAT * e * np.sqrt(e):
+        R2[t] = -1.0
+        C[t, 0] = np.nan
+        C[t, 1] = np.nan
+        C[t, 2] = np.nan
+        return False
+    inv = 0.5 / d
+    hx = (na * bcx + nb * cax + nc * abx) * inv
+    hy = (na * bcy + nb * cay + nc * aby) * inv
+    hz = (na * bcz + nb * caz + nc * abz) * inv
+    C[t, 0] = V[p0, 0] + hx
+    C[t, 1] = V[p0, 1] + hy
+    C[t, 2] = V[p0, 2] + hz
+    R2[t] = hx * hx + hy * hy + hz * hz
+    return True
+
+
+@njit(cache=True)
+def init(V, first, cap):
+    """Start a triangulation: the super-tetrahedron on vertices ``first .. first + 3`` of ``V``
+    (which the caller has placed far outside the points)."""
+    S = np.full((cap, 4), -1, dtype=np.int64)
+    NB = np.full((cap, 4), -1, dtype=np.int64)
+    C = np.zeros((cap, 3))
+    R2 = np.zeros(cap)
+    S[0, 0] = first
+    S[0, 1] = first + 1
+    S[0, 2] = first + 2
+    S[0, 3] = first + 3
+    if _orient(V, S[0, 0], S[0, 1], S[0, 2], S[0, 3]) < 0:
+        S[0, 0] = first + 1
+        S[0, 1] = first
+    _circumsphere(V, S, C, R2, 0)
+    return S, NB, C, R2
+
+
+@njit(cache=True)
+def insert(V, order, S, NB, C, R2, n_tets, start):
+    """Insert the points ``order`` (indices into ``V``) one by one.
+
+    Returns ``(status, n_tets, last)``; on a non-OK status the arrays are no longer a valid
+    triangulation and must be discarded.
+    """
+    cap = S.shape[0]
+    mark = np.zeros(cap, dtype=np.int64)
+    stamp = 0
+    cav = np.empty(_TMP, dtype=np.int64)
+    bk = np.empty(4 * _TMP, dtype=np.int64)  # boundary face: local face in its cavity tet,
+    bn = np.empty(4 * _TMP, dtype=np.int64)  # the tet outside it, and the face's index there
+    bj = np.empty(4 * _TMP, dtype=np.int64)
+    bv = np.empty((4 * _TMP, 4), dtype=np.int64)
+    ids = np.empty(4 * _TMP, dtype=np.int64)
+    ekey = np.empty(12 * _TMP, dtype=np.int64)
+    eval_ = np.empty(12 * _TMP, dtype=np.int64)
+    vmark = np.zeros(V.shape[0], dtype=np.int64)
+    vstamp = 0
+    last = start
+    for qi in range(order.shape[0]):
+        q = order[qi]
+        # ---- locate: visibility walk to a tetrahedron containing q
+        t = last
+        steps = 0
+        rot = qi & 3
+        while True:
+            moved = False
+            for kk in range(4):
+                k = (kk + rot) & 3
+                a0 = S[t, 0] if k != 0 else q
+                a1 = S[t, 1] if k != 1 else q
+                a2 = S[t, 2] if k != 2 else q
+                a3 = S[t, 3] if k != 3 else q
+                if _orient(V, a0, a1, a2, a3) < 0.0:
+                    n = NB[t, k]
+                    if n < 0:
+                        return FAIL_WALK, n_tets, last
+                    t = n
+                    moved = True
+                    break
+            if not moved:
+                break
+            steps += 1
+            rot = (rot + 1) & 3
+            if steps > 4 * n_tets + 100:
+                return FAIL_WALK, n_tets, last
+        # ---- cavity: tetrahedra whose circumsphere holds q, grown from t
+        stamp += 1
+        m = 0
+        cav[m] = t
+        m += 1
+        mark[t] = stamp
+        head = 0
+        while head < m:
+            c = cav[head]
+            head += 1
+            for k in range(4):
+                n = NB[c, k]
+                if n < 0 or mark[n] == stamp:
+                    continue
+                if R2[n] < 0.0:
+                    continue
+                dx = V[q, 0] - C[n, 0]
+                dy = V[q, 1] - C[n, 1]
+                dz = V[q, 2] - C[n, 2]
+                if dx * dx + dy * dy + dz * dz < R2[n]:
+                    if m == _TMP:
+                        return FAIL_CAPACITY, n_tets, last
+                    mark[n] = stamp
+                    cav[m] = n
+                    m += 1
+        # ---- boundary faces, each the base of a new tetrahedron with apex q. A face that q
+        # does not see strictly (q on its plane, as the exact coplanarities of periodic images
+        # make common) would give a flat tetrahedron: the tetrahedron behind it joins the cavity.
+        n_grow = 0
+        while True:
+            b = 0
+            bad = False
+            grow = -1
+            for ci in range(m):
+                c = cav[ci]
+                for k in range(4):
+                    n = NB[c, k]
+                    if n >= 0 and mark[n] == stamp:
+                        continue
+                    if b == 4 * _TMP:
+                        return FAIL_CAPACITY, n_tets, last
+                    for x in range(4):
+                        bv[b, x] = S[c, x]
+                    bv[b, k] = q
+                    o = _orient(V, bv[b, 0], bv[b, 1], bv[b, 2], bv[b, 3])
+                    if o <= _flat_scale(V, bv[b, 0], bv[b, 1], bv[b, 2], bv[b, 3]):
+                        bad = True
+                        grow = n
+                        break
+                    bk[b] = k
+                    bn[b] = n
+                    j = -1
+                    if n >= 0:
+                        for y in range(4):
+                            if NB[n, y] == c:
+                                j = y
+                    bj[b] = j
+                    b += 1
+                if bad:
+                    break
+            if not bad:
+                break
+            if grow < 0 or m == _TMP or n_grow == 64:
+                return FAIL_STAR, n_tets, last
+            mark[grow] = stamp
+            cav[m] = grow
+            m += 1
+            n_grow += 1
+        # no vertex may end up inside the cavity (it would vanish from the triangulation)
+        vstamp += 1
+        for i in range(b):
+            for x in range(4):
+                vmark[bv[i, x]] = vstamp
+        for ci in range(m):
+            for x in range(4):
+                if vmark[S[cav[ci], x]] != vstamp:
+                    return FAIL_TOPOLOGY, n_tets, last
+        if n_tets + b - m > cap:
+            return FAIL_CAPACITY, n_tets, last
+        # ---- new tetrahedra reuse the cavity's slots, then append
+        for i in range(b):
+            if i < m:
+                ids[i] = cav[i]
+            else:
+                ids[i] = n_tets
+                n_tets += 1
+        for i in range(b):
+            T = ids[i]
+            for x in range(4):
+                S[T, x] = bv[i, x]
+                NB[T, x] = -1
+            k = bk[i]
+            NB[T, k] = bn[i]
+            if bn[i] >= 0:
+                NB[bn[i], bj[i]] = T
+            if not _circumsphere(V, S, C, R2, T):
+                return FAIL_FLAT, n_tets, last
+        # ---- adjacency between new tetrahedra: across the faces that contain q. The face of
+        # T opposite its vertex x (x != q) holds q and the edge of the other two base vertices.
+        ne = 0
+        for i in range(b):
+            k = bk[i]
+            for x in range(4):
+                if x == k:
+                    continue
+                u = -1
+                w = -1
+                for y in range(4):
+                    if y != k and y != x:
+                        if u < 0:
+                            u = bv[i, y]
+                        else:
+                            w = bv[i, y]
+                lo_ = min(u, w)
+                hi_ = max(u, w)
+                key = lo_ * (V.shape[0] + 1) + hi_
+                found = -1
+                for e in range(ne):
+                    if ekey[e] == key:
+                        found = e
+                        break
+                if found >= 0:
+                    # the open face waiting for this edge: (tet slot * 4 + local face)
+                    T2 = eval_[found] // 4
+                    x2 = eval_[found] % 4
+                    NB[ids[i], x] = T2
+                    NB[T2, x2] = ids[i]
+                    ne -= 1
+                    ekey[found] = ekey[ne]
+                    eval_[found] = eval_[ne]
+                else:
+                    ekey[ne] = key
+                    eval_[ne] = ids[i] * 4 + x
+                    ne += 1
+        if ne != 0:
+            return FAIL_TOPOLOGY, n_tets, last
+        last = ids[0]
+        # a cavity with interior edges has more tetrahedra than boundary faces: fill the
+        # leftover slots with the last tetrahedra so that 0 .. n_tets-1 stay alive
+        for i in range(b, m):
+            S[cav[i], 0] = -1
+        for i in range(b, m):
+            d = cav[i]
+            while n_tets > 0 and S[n_tets - 1, 0] == -1:
+                n_tets -= 1
+            if d >= n_tets:
+                continue
+            L = n_tets - 1
+            for x in range(4):
+                S[d, x] = S[L, x]
+                NB[d, x] = NB[L, x]
+                nb = NB[L, x]
+                if nb >= 0:
+                    for y in range(4):
+                        if NB[nb, y] == L:
+                            NB[nb, y] = d
+            C[d, 0] = C[L, 0]
+            C[d, 1] = C[L, 1]
+            C[d, 2] = C[L, 2]
+            R2[d] = R2[L]
+            mark[d] = mark[L]
+            S[L, 0] = -1
+            n_tets -= 1
+            if last == L:
+                last = d
+        while n_tets > 0 and S[n_tets - 1, 0] == -1:
+            n_tets -= 1
+    return OK, n_tets, last
+
+
+@njit(cache=True)
+def morton_order(X, lo, span, bits):
+    """Indices of the rows of ``X`` sorted along a Morton (Z-order) curve on a 2^bits grid."""
+    n = X.shape[0]
+    keys = np.empty(n, dtype=np.int64)
+    scale = (1 << bits) - 1
+    for i in range(n):
+        key = 0
+        g0 = int(min(max((X[i, 0] - lo[0]) / span[0], 0.0), 1.0) * scale)
+        g1 = int(min(max((X[i, 1] - lo[1]) / span[1], 0.0), 1.0) * scale)
+        g2 = int(min(max((X[i, 2] - lo[2]) / span[2], 0.0), 1.0) * scale)
+        for bit in range(bits):
+            key |= ((g0 >> bit) & 1) << (3 * bit + 2)
+            key |= ((g1 >> bit) & 1) << (3 * bit + 1)
+            key |= ((g2 >> bit) & 1) << (3 * bit)
+        keys[i] = key
+    return np.argsort(keys)

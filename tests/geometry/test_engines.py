@@ -1,0 +1,42 @@
+"""The two Delaunay engines behind tessellate: which one runs where, and that both verify."""
+
+import numpy as np
+import pytest
+
+from hitgeom import data
+from hitgeom.geometry import tessellate
+from hitgeom.geometry._triangulate import triangulate
+
+
+def test_random_points_take_the_fast_path():
+    t = tessellate(*data.random_points(512, seed=0))
+    assert t.diagnostics["method"] == "bowyer-watson"
+    # the thin shell missed some Delaunay neighbours; they were found and inserted
+    assert t.diagnostics["n_added_images"] > 0
+
+
+def test_degenerate_lattice_falls_back_to_qhull():
+    t = tessellate(*data.bcc(3))
+    assert t.diagnostics["method"].startswith("qhull")
+    np.testing.assert_allclose(t.volumes, 1.0, atol=1e-10)
+
+
+def test_qhull_on_request():
+    t = tessellate(*data.random_points(100, seed=1), method="qhull")
+    assert t.diagnostics["method"].startswith("qhull")
+
+
+def test_bad_method():
+    pts, box = data.random_points(10, seed=0)
+    with pytest.raises(ValueError, match="method must be"):
+        triangulate(pts, box, "voro++")
+
+
+def test_engines_give_identical_facets():
+    points, box = data.random_points(300, seed=9)
+    a = tessellate(points, box)
+    b = tessellate(points, box, method="qhull")
+    key = lambda t: {(int(i), int(j), tuple(s)): x for (i, j), s, x in zip(t.facet_pairs, t.facet_shifts.tolist(), t.facet_areas)}  # noqa: E731
+    ka, kb = key(a), key(b)
+    assert set(ka) == set(kb)
+    assert max(abs(ka[k] - kb[k]) for k in ka) < 1e-12
