@@ -4,8 +4,8 @@ Usage: python benchmarks/bench_tessellate.py [--quick] [--sizes 512 4096 ...] [-
 
 Numba kernels are compiled (and cached) in a warm-up call before anything is timed. Each size
 is timed on several random configurations (seeds), each configuration several times; the table
-reports the mean over configurations of the median over repeats, so the occasional second Qhull
-pass (when the first image shell does not verify) is counted at its real frequency.
+reports the mean over configurations of the median over repeats. ``tessellate`` runs hitgeom's
+numba Bowyer-Watson (its default); the Qhull column times the fallback engine on the same points.
 """
 
 from __future__ import annotations
@@ -51,11 +51,11 @@ def main(argv=None):
           f"{os.cpu_count()} cpus, numba threads {numba.config.NUMBA_NUM_THREADS}")
     print()
     print("| N | freud Voronoi (ms) | tessellate (ms) | ratio | tessellate + gradients (ms) | ratio | "
-          "us per cell (geometry) | second Qhull pass |")
-    print("|---|---|---|---|---|---|---|---|")
+          "us per cell (geometry) | engine | tessellate, Qhull engine (ms) | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         repeats = max(2, int(4096 * 3 / n))
-        tf, tg, tgg, regrow = [], [], [], 0
+        tf, tg, tgg, tq, engines = [], [], [], [], set()
         for seed in range(args.seeds):
             points, box = data.random_points(n, seed=1000 + seed)
             fbox = freud.box.Box(*box)
@@ -64,13 +64,11 @@ def main(argv=None):
             tf.append(_median_time(lambda: voro.compute((fbox, centred)), repeats))
             tg.append(_median_time(lambda: tessellate(points, box), repeats))
             tgg.append(_median_time(lambda: tessellate(points, box, gradients=True), repeats))
-            t = tessellate(points, box)
-            spacing = (np.prod(box) / n) ** (1 / 3)
-            start = 2.25 if n < 2048 else 2.75
-            regrow += t.diagnostics["image_width"] > (start + 1e-9) * spacing
-        f, g, gg = (1e3 * float(np.mean(x)) for x in (tf, tg, tgg))
+            tq.append(_median_time(lambda: tessellate(points, box, method="qhull"), max(1, repeats // 2)))
+            engines.add(tessellate(points, box).diagnostics["method"])
+        f, g, gg, q = (1e3 * float(np.mean(x)) for x in (tf, tg, tgg, tq))
         print(f"| {n} | {f:.1f} | {g:.1f} | {g / f:.2f} | {gg:.1f} | {gg / f:.2f} | "
-              f"{1e3 * g / n:.1f} | {regrow}/{args.seeds} |", flush=True)
+              f"{1e3 * g / n:.1f} | {', '.join(sorted(engines))} | {q:.1f} | {q / f:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._kernels import sub, tet_terms
+
 OK = 0
 FAIL_WALK = 1
 FAIL_STAR = 2
@@ -33,15 +35,9 @@ _TMP = 4096
 
 @njit(cache=True, inline="always")
 def _orient(V, a, b, c, d):
-    ax = V[b, 0] - V[a, 0]
-    ay = V[b, 1] - V[a, 1]
-    az = V[b, 2] - V[a, 2]
-    bx = V[c, 0] - V[a, 0]
-    by = V[c, 1] - V[a, 1]
-    bz = V[c, 2] - V[a, 2]
-    cx = V[d, 0] - V[a, 0]
-    cy = V[d, 1] - V[a, 1]
-    cz = V[d, 2] - V[a, 2]
+    ax, ay, az = sub(V, b, a)
+    bx, by, bz = sub(V, c, a)
+    cx, cy, cz = sub(V, d, a)
     return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
 
 
@@ -51,51 +47,27 @@ def _flat_scale(V, a, b, c, d):
     cube of its longest edge from ``a`` (the criterion of :func:`_circumsphere`)."""
     e = 0.0
     for w in (b, c, d):
-        x = (V[w, 0] - V[a, 0]) ** 2 + (V[w, 1] - V[a, 1]) ** 2 + (V[w, 2] - V[a, 2]) ** 2
-        e = max(e, x)
+        x0, x1, x2 = sub(V, w, a)
+        e = max(e, x0 * x0 + x1 * x1 + x2 * x2)
     return _FLAT * e * np.sqrt(e)
 
 
 @njit(cache=True)
 def _circumsphere(V, S, C, R2, t):
+    """Store the circumsphere of tetrahedron ``t``; False (and R2 = -1) if it is flat."""
     p0 = S[t, 0]
-    ax = V[S[t, 1], 0] - V[p0, 0]
-    ay = V[S[t, 1], 1] - V[p0, 1]
-    az = V[S[t, 1], 2] - V[p0, 2]
-    bx = V[S[t, 2], 0] - V[p0, 0]
-    by = V[S[t, 2], 1] - V[p0, 1]
-    bz = V[S[t, 2], 2] - V[p0, 2]
-    cx = V[S[t, 3], 0] - V[p0, 0]
-    cy = V[S[t, 3], 1] - V[p0, 1]
-    cz = V[S[t, 3], 2] - V[p0, 2]
-    bcx = by * cz - bz * cy
-    bcy = bz * cx - bx * cz
-    bcz = bx * cy - by * cx
-    cax = cy * az - cz * ay
-    cay = cz * ax - cx * az
-    caz = cx * ay - cy * ax
-    abx = ay * bz - az * by
-    aby = az * bx - ax * bz
-    abz = ax * by - ay * bx
-    d = ax * bcx + ay * bcy + az * bcz
-    na = ax * ax + ay * ay + az * az
-    nb = bx * bx + by * by + bz * bz
-    nc = cx * cx + cy * cy + cz * cz
+    d, na, nb, nc, bc, ca, ab = tet_terms(V, p0, S[t, 1], S[t, 2], S[t, 3])
     e = max(na, nb, nc)
     if d <= _FLAT * e * np.sqrt(e):
         R2[t] = -1.0
-        C[t, 0] = np.nan
-        C[t, 1] = np.nan
-        C[t, 2] = np.nan
+        C[t, :] = np.nan
         return False
-    inv = 0.5 / d
-    hx = (na * bcx + nb * cax + nc * abx) * inv
-    hy = (na * bcy + nb * cay + nc * aby) * inv
-    hz = (na * bcz + nb * caz + nc * abz) * inv
-    C[t, 0] = V[p0, 0] + hx
-    C[t, 1] = V[p0, 1] + hy
-    C[t, 2] = V[p0, 2] + hz
-    R2[t] = hx * hx + hy * hy + hz * hz
+    r2 = 0.0
+    for x in range(3):
+        h = 0.5 * (na * bc[x] + nb * ca[x] + nc * ab[x]) / d
+        C[t, x] = V[p0, x] + h
+        r2 += h * h
+    R2[t] = r2
     return True
 
 

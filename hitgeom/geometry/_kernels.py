@@ -24,6 +24,34 @@ def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
+@njit(cache=True, inline="always")
+def sub(P, i, j):
+    """P[i] - P[j] as a tuple."""
+    return P[i, 0] - P[j, 0], P[i, 1] - P[j, 1], P[i, 2] - P[j, 2]
+
+
+@njit(cache=True, inline="always")
+def tet_terms(P, p0, p1, p2, p3):
+    """The pieces of a tetrahedron's circumcentre and its Jacobian.
+
+    With a, b, c = p1 - p0, p2 - p0, p3 - p0: returns ``D = a . (b x c)`` (six times the signed
+    volume), the squared lengths |a|^2, |b|^2, |c|^2 and the cross products b x c, c x a, a x b.
+    Then ``h = p0 + (|a|^2 b x c + |b|^2 c x a + |c|^2 a x b) / (2 D)`` and the Jacobian vectors
+    are the cross products over D.
+    """
+    a0, a1, a2 = sub(P, p1, p0)
+    b0, b1, b2 = sub(P, p2, p0)
+    c0, c1, c2 = sub(P, p3, p0)
+    bc = _cross(b0, b1, b2, c0, c1, c2)
+    ca = _cross(c0, c1, c2, a0, a1, a2)
+    ab = _cross(a0, a1, a2, b0, b1, b2)
+    d = a0 * bc[0] + a1 * bc[1] + a2 * bc[2]
+    na = a0 * a0 + a1 * a1 + a2 * a2
+    nb = b0 * b0 + b1 * b1 + b2 * b2
+    nc = c0 * c0 + c1 * c1 + c2 * c2
+    return d, na, nb, nc, bc, ca, ab
+
+
 @njit(cache=True)
 def circumcentres(P, S):
     """Circumcentres of all tetrahedra and the vectors of their Jacobians.
@@ -43,38 +71,16 @@ def circumcentres(P, S):
     E = np.empty(K)
     for t in range(K):
         p0 = S[t, 0]
-        a0 = P[S[t, 1], 0] - P[p0, 0]
-        a1 = P[S[t, 1], 1] - P[p0, 1]
-        a2 = P[S[t, 1], 2] - P[p0, 2]
-        b0 = P[S[t, 2], 0] - P[p0, 0]
-        b1 = P[S[t, 2], 1] - P[p0, 1]
-        b2 = P[S[t, 2], 2] - P[p0, 2]
-        c0 = P[S[t, 3], 0] - P[p0, 0]
-        c1 = P[S[t, 3], 1] - P[p0, 1]
-        c2 = P[S[t, 3], 2] - P[p0, 2]
-        bc0, bc1, bc2 = _cross(b0, b1, b2, c0, c1, c2)
-        ca0, ca1, ca2 = _cross(c0, c1, c2, a0, a1, a2)
-        ab0, ab1, ab2 = _cross(a0, a1, a2, b0, b1, b2)
-        d = a0 * bc0 + a1 * bc1 + a2 * bc2
-        na = a0 * a0 + a1 * a1 + a2 * a2
-        nb = b0 * b0 + b1 * b1 + b2 * b2
-        nc = c0 * c0 + c1 * c1 + c2 * c2
+        d, na, nb, nc, bc, ca, ab = tet_terms(P, p0, S[t, 1], S[t, 2], S[t, 3])
         D[t] = d
         E[t] = np.sqrt(max(na, nb, nc))
         if d != 0.0:
             inv = 1.0 / d
-            H[t, 0] = P[p0, 0] + 0.5 * (na * bc0 + nb * ca0 + nc * ab0) * inv
-            H[t, 1] = P[p0, 1] + 0.5 * (na * bc1 + nb * ca1 + nc * ab1) * inv
-            H[t, 2] = P[p0, 2] + 0.5 * (na * bc2 + nb * ca2 + nc * ab2) * inv
-            U[t, 0, 0] = bc0 * inv
-            U[t, 0, 1] = bc1 * inv
-            U[t, 0, 2] = bc2 * inv
-            U[t, 1, 0] = ca0 * inv
-            U[t, 1, 1] = ca1 * inv
-            U[t, 1, 2] = ca2 * inv
-            U[t, 2, 0] = ab0 * inv
-            U[t, 2, 1] = ab1 * inv
-            U[t, 2, 2] = ab2 * inv
+            for x in range(3):
+                H[t, x] = P[p0, x] + 0.5 * (na * bc[x] + nb * ca[x] + nc * ab[x]) * inv
+                U[t, 0, x] = bc[x] * inv
+                U[t, 1, x] = ca[x] * inv
+                U[t, 2, x] = ab[x] * inv
         else:
             H[t, :] = np.nan
             U[t, :, :] = 0.0
