@@ -40,7 +40,7 @@ def our_pairs(t):
 
 
 @pytest.mark.parametrize("method", ["auto", "qhull"])
-@pytest.mark.parametrize("n", [64, 512, 4096])
+@pytest.mark.parametrize("n", [64, 512, pytest.param(4096, marks=pytest.mark.slow)])
 def test_random_points_match_freud(n, method):
     points, box = data.random_points(n, seed=n)
     t = tessellate(points, box, method=method)

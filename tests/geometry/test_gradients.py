@@ -52,6 +52,7 @@ def _check(points, box, coords, rtol=1e-6):
     return t
 
 
+@pytest.mark.slow
 def test_random_small_box_all_coordinates():
     """N = 64 in the reference's small box (L = 4): every coordinate of every point."""
     points, box = data.random_points(64, seed=1)
