@@ -1,0 +1,162 @@
+"""Energy minimisation of the Voronoi model: FIRE, and scipy's CG and L-BFGS.
+
+Every minimiser stops when the largest force component is at most ``ftol`` and says why it
+stopped. A configuration the geometry cannot handle (e.g. a step that makes two centres
+coincide) never raises: the minimiser stops there, keeps the last good state and reports it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import tessellate
+from ..geometry._validate import as_box, wrap
+from .energy import as_types, energy_of
+
+METHODS = ("fire", "cg", "lbfgs")
+
+
+@dataclass(frozen=True)
+class MinimizeResult:
+    """Outcome of a minimisation.
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray
+        The final (lowest-energy good) configuration, wrapped.
+    energy : float
+    max_force : float
+        Largest |force component| at ``points``.
+    converged : bool
+        ``max_force <= ftol``.
+    message : str
+        Why it stopped.
+    n_evaluations : int
+        Energy-and-force evaluations (each one a tessellation).
+    method : str
+    """
+
+    points: np.ndarray
+    energy: float
+    max_force: float
+    converged: bool
+    message: str
+    n_evaluations: int
+    method: str
+
+    @property
+    def energy_per_cell(self) -> float:
+        return self.energy / len(self.points)
+
+
+class _Objective:
+    """Energy and forces with evaluation counting and the last good state remembered."""
+
+    def __init__(self, types, box, s0, sigma, kv):
+        self.types, self.box = types, box
+        self.s0, self.sigma, self.kv = s0, sigma, kv
+        self.n_eval = 0
+        self.best = None  # (energy, points, forces) of the lowest energy seen
+        self.last = None  # the same for the last evaluation
+
+    def __call__(self, x):
+        self.n_eval += 1
+        p = wrap(np.asarray(x, float).reshape(-1, 3), self.box)
+        tess = tessellate(p, self.box, gradients=True)
+        e, w = energy_of(tess, self.types, s0=self.s0, sigma=self.sigma, kv=self.kv)
+        f = -tess.gradient(*w)
+        self.last = (e, p, f)
+        if self.best is None or e <= self.best[0]:
+            self.best = self.last
+        return e, f
+
+
+def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
+    """FIRE 2.0 (Guenole et al. 2020) with semi-implicit Euler steps, unit masses."""
+    n_min, f_inc, f_dec, a0, f_a, dtmin = 5, 1.1, 0.5, 0.1, 0.99, 1e-6
+    v = np.zeros_like(x)
+    dt, alpha, n_pos = dt0, a0, 0
+    e, f = obj(x)
+    for it in range(max_iter):
+        if np.abs(f).max() <= ftol:
+            return x, e, f, f"max |F| <= {ftol:g} after {it} iterations"
+        power = float(np.sum(f * v))
+        if power > 0:
+            n_pos += 1
+            if n_pos > n_min:
+                dt = min(dt * f_inc, dtmax)
+                alpha *= f_a
+        else:
+            n_pos = 0
+            dt = max(dt * f_dec, dtmin)
+            alpha = a0
+            x = x - 0.5 * dt * v
+            v[:] = 0.0
+        v = v + dt * f
+        fn = np.linalg.norm(f)
+        if fn > 0:
+            v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / fn
+        x = x + dt * v
+        e, f = obj(x)
+    return x, e, f, f"reached max_iter = {max_iter}"
+
+
+def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
+             method: str = "fire", ftol: float = 1e-9, max_iter: int = 100_000) -> MinimizeResult:
+    """Minimise the Voronoi energy from ``points``.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like
+    types : (N,) array_like of int (0 / 1)
+    box : float or (3,) array_like
+    s0, sigma, kv : float
+        Model parameters (see :func:`hitgeom.sim.energy_and_forces`).
+    method : {"fire", "cg", "lbfgs"}
+        FIRE, or scipy's conjugate gradient / L-BFGS-B on (energy, gradient).
+    ftol : float
+        Stop when the largest force component is at most this.
+    max_iter : int
+        Iteration cap (for scipy: its ``maxiter``; evaluations are capped at 10x).
+
+    Returns
+    -------
+    MinimizeResult
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+    if not ftol > 0:
+        raise ValueError(f"ftol must be positive; got {ftol}")
+    b = as_box(box)
+    p0 = wrap(np.asarray(points, float).reshape(-1, 3), b)
+    t = as_types(types, len(p0))
+    obj = _Objective(t, b, s0, sigma, kv)
+    try:
+        if method == "fire":
+            _, _, _, message = _fire(obj, p0.ravel(), ftol, max_iter)
+        else:
+            from scipy.optimize import minimize as sp_minimize
+
+            def fun(x):
+                e, f = obj(x)
+                return e, -f.ravel()
+
+            if method == "cg":
+                opts = {"gtol": ftol, "maxiter": max_iter, "norm": np.inf}
+                res = sp_minimize(fun, p0.ravel(), jac=True, method="CG", options=opts)
+            else:
+                opts = {"gtol": ftol, "maxiter": max_iter, "maxfun": 10 * max_iter, "ftol": 1e-16,
+                        "maxcor": 20}
+                res = sp_minimize(fun, p0.ravel(), jac=True, method="L-BFGS-B", options=opts)
+            message = f"scipy {method}: {res.message}"
+    except ValueError as exc:  # the geometry refused a configuration (e.g. coincident centres)
+        message = f"stopped: {exc}"
+    if obj.best is None:
+        raise ValueError("the starting configuration could not be tessellated")
+    # the last state if it meets the tolerance, else the lowest-energy one seen
+    e, p, f = obj.last if np.abs(obj.last[2]).max() <= ftol else obj.best
+    fmax = float(np.abs(f).max())
+    return MinimizeResult(points=p, energy=float(e), max_force=fmax, converged=fmax <= ftol,
+                          message=message, n_evaluations=obj.n_eval, method=method)

@@ -1,0 +1,57 @@
+"""GSD trajectories (HOOMD schema: opens in OVITO, freud, HOOMD-blue) of simulation states."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .._atomic import atomic_path
+
+TYPE_NAMES = ["A", "B"]
+
+
+def frame_of(state):
+    """A ``gsd.hoomd.Frame`` of a :class:`~hitgeom.sim.State`: positions in the centred box
+    HOOMD uses, box images, type ids, and the polarities as per-particle log data."""
+    import gsd.hoomd
+
+    f = gsd.hoomd.Frame()
+    f.configuration.step = int(state.step)
+    f.configuration.box = [float(state.box[0]), float(state.box[1]), float(state.box[2]), 0.0, 0.0, 0.0]
+    f.particles.N = state.n
+    f.particles.types = TYPE_NAMES
+    f.particles.typeid = state.types.astype(np.uint32)
+    f.particles.position = (state.positions - state.box / 2).astype(np.float32)
+    f.particles.image = state.images.astype(np.int32)
+    f.log["particles/polarity"] = state.polarity.astype(np.float32)
+    return f
+
+
+def append_frames(path, frames) -> None:
+    """Append frames to a GSD file (created if missing) and flush them to disk."""
+    import gsd.hoomd
+
+    if not frames:
+        return
+    mode = "a" if Path(path).exists() else "w"
+    with gsd.hoomd.open(str(path), mode) as traj:
+        for f in frames:
+            traj.append(f)
+
+
+def truncate_frames(path, keep: int) -> None:
+    """Keep the first ``keep`` frames of a GSD file (rewritten atomically if it has more)."""
+    import gsd.hoomd
+
+    path = Path(path)
+    if not path.exists():
+        return
+    with gsd.hoomd.open(str(path), "r") as traj:
+        if len(traj) <= keep:
+            return
+        frames = [traj[i] for i in range(keep)]
+    with atomic_path(path) as tmp:
+        with gsd.hoomd.open(str(tmp), "w") as out:
+            for f in frames:
+                out.append(f)
