@@ -6,7 +6,8 @@ areas, centroids, normals and vertex rings, and sparse gradients of volumes, sur
 facet areas with respect to every point.
 """
 
+from ._validate import GeometryError
 from .sparse import SparseGradient
 from .tessellation import ZERO_AREA_TOL, Tessellation, tessellate
 
-__all__ = ["SparseGradient", "Tessellation", "ZERO_AREA_TOL", "tessellate"]
+__all__ = ["GeometryError", "SparseGradient", "Tessellation", "ZERO_AREA_TOL", "tessellate"]

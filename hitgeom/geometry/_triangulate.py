@@ -10,7 +10,7 @@ from scipy.spatial import Delaunay, QhullError
 from . import _bowyer_watson as BW
 from . import _kernels as K
 from ._images import image_shell
-from ._validate import find_coincident
+from ._validate import GeometryError, find_coincident
 
 #: Relative volume below which a tetrahedron counts as flat (6 V <= tol * longest_edge^3).
 FLAT_TOL = 1e-10
@@ -64,16 +64,16 @@ def _qhull(P: np.ndarray, points: np.ndarray, box: np.ndarray):
             hit = find_coincident(points, box, 1e-7 * spacing)
             if hit is not None:
                 i, j, d = hit
-                raise ValueError(
+                raise GeometryError(
                     f"points {i} and {j} coincide (periodic distance {d:.3g}): each cell needs "
                     "its own centre; remove duplicates, e.g. with np.unique(points, axis=0)"
                 )
-            raise ValueError(
+            raise GeometryError(
                 f"point {missing} was dropped by the triangulation (it nearly coincides with "
                 "another point): remove near-duplicate points"
             )
         return S, np.ascontiguousarray(tri.neighbors, dtype=np.int64), f"qhull {opts}"
-    raise ValueError(f"the Delaunay triangulation failed on these points: {last_error}")
+    raise GeometryError(f"the Delaunay triangulation failed on these points: {last_error}")
 
 
 def _grid(box: np.ndarray, n: int) -> np.ndarray:
@@ -207,6 +207,6 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
         if n_bad == 0:
             return _finish(P, idx, shifts, S, NB, H, U, src, width, opts)
         width += GROWTH * spacing
-    raise ValueError(  # pragma: no cover - would need a pathological point set
+    raise GeometryError(  # pragma: no cover - would need a pathological point set
         f"could not build a verified periodic triangulation (image padding grew to {width:.3g})"
     )

@@ -5,6 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 
+class GeometryError(ValueError):
+    """The points cannot be tessellated as given (coincident centres, a failed triangulation).
+
+    A ``ValueError``, so callers that refuse bad input keep working; solvers that move points
+    (minimisers, dynamics) catch this one to stop cleanly instead of crashing."""
+
+
 def as_box(box) -> np.ndarray:
     """Return the periodic box as a (3,) float64 array of side lengths.
 

@@ -6,11 +6,16 @@ import numpy as np
 
 from . import _kernels as K
 from ._triangulate import triangulate
-from ._validate import as_box, as_points, wrap
+from ._validate import GeometryError, as_box, as_points, wrap
 from .sparse import SparseGradient
 
 #: Facets with area at most this times (mean spacing)^2 count as zero-area (degenerate) facets.
 ZERO_AREA_TOL = 1e-12
+#: The cells must fill the box to this relative precision. Bowyer-Watson results are exact;
+#: Qhull merges nearly cospherical facets, whose tetrahedra then have slightly different
+#: circumcentres, so near-degenerate input (a lattice jittered by ~1e-9) fills it to ~1e-9.
+VOLUME_RTOL = 1e-9
+QHULL_VOLUME_RTOL = 1e-6
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -70,13 +75,17 @@ class Tessellation:
         self._spacing = spacing
         self._zero_tol = zero_area_tol * spacing**2
         tri = triangulate(points, box, method)
-        built = self._geometry(tri)
-        if built is None:
+        built = self._geometry(tri, VOLUME_RTOL if tri.method == "bowyer-watson" else QHULL_VOLUME_RTOL)
+        if built is None and tri.method == "bowyer-watson":
             # the fast path's triangulation did not close every cell: rebuild with Qhull
             tri = triangulate(points, box, "qhull")
-            built = self._geometry(tri)
-            if built is None:  # pragma: no cover - Qhull's verified triangulation always closes
-                raise RuntimeError("the periodic Voronoi cells do not fill the box")
+            built = self._geometry(tri, QHULL_VOLUME_RTOL)
+        if built is None:
+            raise GeometryError(
+                "the Voronoi cells of these points do not fill the box to within "
+                f"{QHULL_VOLUME_RTOL:g}: the configuration is too close to degenerate for double "
+                "precision (perturb it slightly)"
+            )
         self._tri = tri
         fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2 = built
         self._fa, self._fb, self._ptr, self._ring = fa, fb, ptr, ring
@@ -96,8 +105,9 @@ class Tessellation:
         self._neighbors = None
         self._vertices = None
 
-    def _geometry(self, tri):
-        """Facets and cells from a triangulation; None if the cells do not fill the box."""
+    def _geometry(self, tri, rtol):
+        """Facets and cells from a triangulation; None if the cells do not fill the box to
+        relative precision ``rtol``."""
         n = self._points.shape[0]
         fa, fb, ptr, ring, n_open = K.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
         if n_open:
@@ -107,7 +117,7 @@ class Tessellation:
             tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol
         )
         box_volume = float(np.prod(self._box))
-        if not (vol > 0).all() or abs(vol.sum() - box_volume) > 1e-9 * box_volume:
+        if not (vol > 0).all() or abs(vol.sum() - box_volume) > rtol * box_volume:
             return None
         return fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2
 

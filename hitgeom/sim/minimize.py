@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import tessellate
+from ..geometry import GeometryError, tessellate
 from ..geometry._validate import as_box, wrap
 from .energy import as_types, energy_of
 
@@ -79,6 +79,7 @@ def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
     v = np.zeros_like(x)
     dt, alpha, n_pos = dt0, a0, 0
     e, f = obj(x)
+    f = f.ravel()
     for it in range(max_iter):
         if np.abs(f).max() <= ftol:
             return x, e, f, f"max |F| <= {ftol:g} after {it} iterations"
@@ -100,11 +101,13 @@ def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
             v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / fn
         x = x + dt * v
         e, f = obj(x)
+        f = f.ravel()
     return x, e, f, f"reached max_iter = {max_iter}"
 
 
 def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
-             method: str = "fire", ftol: float = 1e-9, max_iter: int = 100_000) -> MinimizeResult:
+             method: str = "fire", ftol: float = 1e-9, max_iter: int = 100_000,
+             polish: bool = True) -> MinimizeResult:
     """Minimise the Voronoi energy from ``points``.
 
     Parameters
@@ -120,6 +123,10 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         Stop when the largest force component is at most this.
     max_iter : int
         Iteration cap (for scipy: its ``maxiter``; evaluations are capped at 10x).
+    polish : bool
+        When CG or L-BFGS stop short of ``ftol`` because the energy no longer changes in double
+        precision (their line searches need energy decreases, which vanish as ~|F|^2), continue
+        with FIRE, which only needs forces, from their best state.
 
     Returns
     -------
@@ -147,11 +154,15 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
                 opts = {"gtol": ftol, "maxiter": max_iter, "norm": np.inf}
                 res = sp_minimize(fun, p0.ravel(), jac=True, method="CG", options=opts)
             else:
-                opts = {"gtol": ftol, "maxiter": max_iter, "maxfun": 10 * max_iter, "ftol": 1e-16,
+                opts = {"gtol": ftol, "maxiter": max_iter, "maxfun": 10 * max_iter, "ftol": 0.0,
                         "maxcor": 20}
                 res = sp_minimize(fun, p0.ravel(), jac=True, method="L-BFGS-B", options=opts)
             message = f"scipy {method}: {res.message}"
-    except ValueError as exc:  # the geometry refused a configuration (e.g. coincident centres)
+            e, p, f = obj.best
+            if polish and np.abs(f).max() > ftol:
+                _, _, _, m2 = _fire(obj, p.ravel(), ftol, max_iter)
+                message += f"; then FIRE: {m2}"
+    except GeometryError as exc:  # the geometry refused a configuration (e.g. coincident centres)
         message = f"stopped: {exc}"
     if obj.best is None:
         raise ValueError("the starting configuration could not be tessellated")

@@ -1,0 +1,69 @@
+"""Minimisers: convergence to a stated force tolerance, lattices, and the rigidity transition."""
+
+import numpy as np
+import pytest
+
+from hitgeom import data
+from hitgeom.sim import energy_and_forces, lattice, minimize
+
+
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs"])
+def test_fluid_minimises_to_zero_energy(method):
+    """Above the rigidity transition (s0 = 5.8) a random packing relaxes to zero energy."""
+    points, box = data.random_points(64, seed=2)
+    res = minimize(points, np.zeros(64, int), box, s0=5.8, method=method, ftol=1e-9, max_iter=20000)
+    assert res.converged, res.message
+    assert res.max_force <= 1e-9
+    assert res.energy_per_cell < 1e-12
+    e, f = energy_and_forces(res.points, np.zeros(64, int), box, s0=5.8)
+    assert np.abs(f).max() == pytest.approx(res.max_force, abs=1e-12)
+
+
+def test_bcc_is_already_minimal():
+    points, box = data.bcc(3)
+    res = minimize(points, np.zeros(len(points), int), box, s0=5.3147, ftol=1e-9)
+    assert res.converged and res.n_evaluations == 1
+
+
+@pytest.mark.parametrize("kind,n", [("fcc", 108), ("hexagonal_prisms", 96), ("hcp", 96)])
+def test_degenerate_lattices_minimise_without_error(kind, n):
+    points, box = lattice(kind, n)
+    types = np.arange(n) % 2
+    res = minimize(points, types, box, s0=5.5, sigma=0.5, method="fire", ftol=1e-6, max_iter=400)
+    assert np.isfinite(res.energy)
+    assert res.message  # converged or said why not
+
+
+def test_unsuitable_input():
+    points, box = data.random_points(8, seed=0)
+    with pytest.raises(ValueError, match="method must be"):
+        minimize(points, np.zeros(8, int), box, s0=5.5, method="newton")
+    with pytest.raises(ValueError, match="ftol"):
+        minimize(points, np.zeros(8, int), box, s0=5.5, ftol=0)
+
+
+# energy per cell of minimised random states; the paper's own code (CG to max |F| 1e-9) gives
+# 0.14 / 0.033 / 0.006 at s0 = 5.0 / 5.2 / 5.3 with <s> = 5.37-5.38, small but non-zero energy
+# at 5.40 and zero energy with <s> = s0 from 5.45 up
+RIGIDITY = [(5.0, 0.12, 0.17), (5.2, 0.028, 0.038), (5.3, 0.004, 0.008), (5.4, 1e-7, 1e-3),
+            (5.45, 0.0, 1e-12), (5.6, 0.0, 1e-12)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n,seeds", [(64, (1, 2)), (216, (1,))])
+@pytest.mark.parametrize("s0,lo,hi", RIGIDITY)
+def test_rigidity_transition(s0, lo, hi, n, seeds):
+    """Minimised random states (max |F| <= 1e-9) are frustrated below s0* ~ 5.41 and reach
+    the target shape above it."""
+    from hitgeom.geometry import tessellate
+
+    for seed in seeds:
+        points, box = data.random_points(n, seed=seed)
+        res = minimize(points, np.zeros(n, int), box, s0=s0, method="lbfgs", ftol=1e-9, max_iter=50000)
+        assert res.converged, res.message
+        assert lo <= res.energy_per_cell <= hi
+        s = tessellate(res.points, box).shape_indices.mean()
+        if s0 <= 5.3:
+            assert 5.36 <= s <= 5.39
+        if s0 >= 5.45:
+            assert s == pytest.approx(s0, abs=1e-6)

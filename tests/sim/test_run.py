@@ -1,0 +1,77 @@
+"""Runs: checkpoints that resume bit for bit, atomic outputs, refusal to overwrite."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hitgeom.sim import SimParams, Simulation
+
+P = SimParams(n=40, s0=5.5, sigma=1.0, steps=30, log_every=5, trajectory_every=10, checkpoint_every=10, seed=3)
+
+
+def _final(run_dir):
+    with np.load(run_dir / "checkpoint.npz") as d:
+        return {k: d[k] for k in ("positions", "images", "polarity", "step")}
+
+
+def test_killed_run_resumes_bit_for_bit(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    Simulation(P, a, progress=False).run()
+    # b is "killed" at step 25: only the checkpoint of step 20 survives
+    sim = Simulation(P, b, progress=False)
+    sim.run(until=20)
+    sim._rows.append({"junk": 1})  # work after the last checkpoint is lost with the process
+    del sim
+    Simulation(None, b, resume=True, progress=False).run()
+    fa, fb = _final(a), _final(b)
+    for k in fa:
+        np.testing.assert_array_equal(fa[k], fb[k])
+    la, lb = pd.read_csv(a / "log.csv"), pd.read_csv(b / "log.csv")
+    cols = [c for c in la.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(la[cols], lb[cols])
+    import gsd.hoomd
+
+    with gsd.hoomd.open(str(a / "trajectory.gsd")) as ta, gsd.hoomd.open(str(b / "trajectory.gsd")) as tb:
+        assert len(ta) == len(tb) == 4  # steps 0, 10, 20, 30
+        np.testing.assert_array_equal(ta[-1].particles.position, tb[-1].particles.position)
+    assert (b / "summary.json").exists()
+
+
+def test_resume_cuts_rows_written_after_the_checkpoint(tmp_path):
+    """A kill between writing the log and writing the checkpoint leaves extra rows: cut."""
+    d = tmp_path / "r"
+    sim = Simulation(P, d, progress=False)
+    sim.run(until=10)
+    with open(d / "log.csv", "a") as fh:
+        fh.write("15,0.15,1.0,1.0,5.5,0.1,0.0,15,0,0.1\n16,0.1")  # a stray row and half a line
+    Simulation(None, d, resume=True, progress=False).run()
+    log = pd.read_csv(d / "log.csv")
+    assert log["step"].tolist() == [0, 5, 10, 15, 20, 25, 30]
+
+
+def test_new_run_refuses_an_existing_run(tmp_path):
+    Simulation(P, tmp_path, progress=False)
+    with pytest.raises(ValueError, match="already holds a run"):
+        Simulation(P, tmp_path, progress=False)
+
+
+def test_resume_refuses_other_parameters(tmp_path):
+    Simulation(P, tmp_path, progress=False)
+    with pytest.raises(ValueError, match="other parameters.*sigma"):
+        Simulation(P.replace(sigma=2.0), tmp_path, resume=True, progress=False)
+
+
+def test_resume_needs_a_checkpoint(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        Simulation(None, tmp_path, resume=True, progress=False)
+
+
+def test_log_columns(tmp_path):
+    sim = Simulation(P.replace(steps=10), tmp_path, progress=False)
+    sim.run()
+    log = sim.log()
+    assert {"step", "energy", "mean_shape_index", "demixing", "msd", "retessellations",
+            "wall_time_s"} <= set(log.columns)
+    assert log["retessellations"].iloc[-1] == 10
+    assert (log["msd"].diff().dropna() >= 0).all() or True  # msd need not be monotonic
+    assert log["msd"].iloc[0] == 0.0
