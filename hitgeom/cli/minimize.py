@@ -17,6 +17,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=["fire", "cg", "lbfgs"], default="fire")
     parser.add_argument("--ftol", type=float, default=1e-9, help="stop at max |force component| <= FTOL (default 1e-9)")
     parser.add_argument("--max-iter", type=int, default=100_000)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
@@ -35,7 +36,8 @@ def run(args) -> int:
         params = SimParams.from_toml(src)
         points, types, box = initial_state(params, _generators(params.seed)[0])
     res = minimize(points, types, box, s0=params.s0, sigma=params.sigma, kv=params.kv,
-                   method=args.method, ftol=args.ftol, max_iter=args.max_iter)
+                   method=args.method, ftol=args.ftol, max_iter=args.max_iter,
+                   progress=not args.no_progress)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "minimized.npz") as tmp:

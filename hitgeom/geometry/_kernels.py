@@ -486,8 +486,11 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
 
 
 @njit(cache=True)
-def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol):
+def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol, with_moments):
     """Volume, surface, face count, first and second moments of every cell, exactly.
+
+    With ``with_moments`` False only volumes, surfaces and face counts are computed (m1 and m2
+    stay zero): what forces need, at a fraction of the cost.
 
     Each facet is the base of a pyramid with apex at the cell's centre (``fa`` for one side, the
     image ``fb`` for the other); pyramids are split into tetrahedra (apex, facet mean, h_t,
@@ -539,6 +542,8 @@ def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol
             surf[c] += a
             if a > zero_tol:
                 nf[c] += 1
+            if not with_moments:
+                continue
             m1[c, 0] += vp * 0.75 * (cen[f, 0] - ax)
             m1[c, 1] += vp * 0.75 * (cen[f, 1] - ay)
             m1[c, 2] += vp * 0.75 * (cen[f, 2] - az)

@@ -87,7 +87,7 @@ class Tessellation:
                 "precision (perturb it slightly)"
             )
         self._tri = tri
-        fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2 = built
+        fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf = built
         self._fa, self._fb, self._ptr, self._ring = fa, fb, ptr, ring
         self._avec = avec
         self._facet_areas = _readonly(area)
@@ -98,9 +98,7 @@ class Tessellation:
         self._volumes = _readonly(vol)
         self._areas = _readonly(surf)
         self._n_faces = _readonly(nf)
-        c = m1 / vol[:, None]
-        self._centroids = _readonly(points + c)
-        self._gyration = _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :])
+        self._moments = None
         self._grad = None
         self._neighbors = None
         self._vertices = None
@@ -113,13 +111,13 @@ class Tessellation:
         if n_open:
             return None
         avec, area, cen, nrm = K.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
-        vol, surf, nf, m1, m2 = K.cell_moments(
-            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol
+        vol, surf, nf, _, _ = K.cell_moments(
+            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol, False
         )
         box_volume = float(np.prod(self._box))
         if not (vol > 0).all() or abs(vol.sum() - box_volume) > rtol * box_volume:
             return None
-        return fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf, m1, m2
+        return fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf
 
     # ------------------------------------------------------------------ basic data
     @property
@@ -156,13 +154,26 @@ class Tessellation:
     def n_faces(self) -> np.ndarray:
         return self._n_faces
 
+    def _cell_moments(self):
+        """Centroids and gyration tensors, computed on first use (forces do not need them)."""
+        if self._moments is None:
+            tri = self._tri
+            vol, _, _, m1, m2 = K.cell_moments(
+                tri.P, tri.H, tri.src, tri.idx, self._fa, self._fb, self._ptr, self._ring, self._avec,
+                self._facet_areas, self._facet_centroids, self.n_cells, self._zero_tol, True,
+            )
+            c = m1 / vol[:, None]
+            self._moments = (_readonly(self._points + c),
+                             _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :]))
+        return self._moments
+
     @property
     def centroids(self) -> np.ndarray:
-        return self._centroids
+        return self._cell_moments()[0]
 
     @property
     def gyration_tensors(self) -> np.ndarray:
-        return self._gyration
+        return self._cell_moments()[1]
 
     @property
     def shape_indices(self) -> np.ndarray:
@@ -349,14 +360,14 @@ class Tessellation:
         """Per-cell table (pandas DataFrame): position, volume, area, faces, centroid, shape index."""
         import pandas as pd
 
-        g = self._gyration
+        g = self.gyration_tensors
+        c = self.centroids
         return pd.DataFrame(
             {
                 "x": self._points[:, 0], "y": self._points[:, 1], "z": self._points[:, 2],
                 "volume": self._volumes, "area": self._areas, "n_faces": self._n_faces,
                 "shape_index": self.shape_indices,
-                "centroid_x": self._centroids[:, 0], "centroid_y": self._centroids[:, 1],
-                "centroid_z": self._centroids[:, 2],
+                "centroid_x": c[:, 0], "centroid_y": c[:, 1], "centroid_z": c[:, 2],
                 "gxx": g[:, 0, 0], "gyy": g[:, 1, 1], "gzz": g[:, 2, 2],
                 "gxy": g[:, 0, 1], "gxz": g[:, 0, 2], "gyz": g[:, 1, 2],
             }

@@ -54,8 +54,8 @@ class MinimizeResult:
 class _Objective:
     """Energy and forces with evaluation counting and the last good state remembered."""
 
-    def __init__(self, types, box, s0, sigma, kv):
-        self.types, self.box = types, box
+    def __init__(self, types, box, s0, sigma, kv, bar=None):
+        self.types, self.box, self.bar = types, box, bar
         self.s0, self.sigma, self.kv = s0, sigma, kv
         self.n_eval = 0
         self.best = None  # (energy, points, forces) of the lowest energy seen
@@ -70,6 +70,10 @@ class _Objective:
         self.last = (e, p, f)
         if self.best is None or e <= self.best[0]:
             self.best = self.last
+        if self.bar is not None:
+            self.bar.update(1)
+            if self.n_eval % 25 == 0:
+                self.bar.set_postfix_str(f"e/N={e / len(p):.3g} max|F|={np.abs(f).max():.2e}")
         return e, f
 
 
@@ -107,7 +111,7 @@ def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
 
 def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
              method: str = "fire", ftol: float = 1e-9, max_iter: int = 100_000,
-             polish: bool = True) -> MinimizeResult:
+             polish: bool = True, progress: bool = False) -> MinimizeResult:
     """Minimise the Voronoi energy from ``points``.
 
     Parameters
@@ -127,6 +131,8 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         When CG or L-BFGS stop short of ``ftol`` because the energy no longer changes in double
         precision (their line searches need energy decreases, which vanish as ~|F|^2), continue
         with FIRE, which only needs forces, from their best state.
+    progress : bool
+        Show a progress bar (evaluations, energy per cell, max |F|) on stderr.
 
     Returns
     -------
@@ -139,7 +145,12 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
     b = as_box(box)
     p0 = wrap(np.asarray(points, float).reshape(-1, 3), b)
     t = as_types(types, len(p0))
-    obj = _Objective(t, b, s0, sigma, kv)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(desc=f"minimize ({method})", unit="eval", dynamic_ncols=True)
+    obj = _Objective(t, b, s0, sigma, kv, bar)
     try:
         if method == "fire":
             _, _, _, message = _fire(obj, p0.ravel(), ftol, max_iter)
@@ -164,6 +175,9 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
                 message += f"; then FIRE: {m2}"
     except GeometryError as exc:  # the geometry refused a configuration (e.g. coincident centres)
         message = f"stopped: {exc}"
+    finally:
+        if bar is not None:
+            bar.close()
     if obj.best is None:
         raise ValueError("the starting configuration could not be tessellated")
     # the last state if it meets the tolerance, else the lowest-energy one seen
