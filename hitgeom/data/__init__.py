@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .lattices import bcc, fcc, hcp, hexagonal_prisms, random_points, simple_cubic
+from .raster import rasterize
 
 _FILES = Path(__file__).parent / "files"
 
@@ -28,4 +29,4 @@ def bundled() -> dict[str, Path]:
     return {name: _FILES / name for name in BUNDLED}
 
 
-__all__ = ["BUNDLED", "bcc", "bundled", "fcc", "hcp", "hexagonal_prisms", "path", "random_points", "simple_cubic"]
+__all__ = ["BUNDLED", "bcc", "bundled", "fcc", "hcp", "hexagonal_prisms", "path", "random_points", "rasterize", "simple_cubic"]

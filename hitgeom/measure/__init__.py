@@ -1,0 +1,23 @@
+"""The signatures of heterotypic interfacial tension, measured on any tissue.
+
+Build a :class:`Tissue` from a source (:meth:`Tissue.from_tessellation` for simulations,
+:func:`from_labels` for segmented label volumes), then call the signature functions, each of
+which returns a tidy table, or :func:`summary` for all scalar signatures with bootstrap CIs::
+
+    from hitgeom import measure
+    tissue = measure.from_labels(labels, spacing=(0.5, 0.2, 0.2), types="types.csv")
+    measure.registry(tissue)
+    measure.summary(tissue)
+"""
+
+from .labels import from_labels
+from .signatures import (A_MIN, NORMAL_RADIUS, bimodality, demixing, heights, heterotypic_facets,
+                         interface_cells, interface_normals, orientation, registry, shape_index)
+from .summary import summary
+from .tissue import Tissue
+
+__all__ = [
+    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "from_labels", "heights",
+    "heterotypic_facets", "interface_cells", "interface_normals", "orientation", "registry",
+    "shape_index", "summary",
+]

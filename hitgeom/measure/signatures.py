@@ -1,0 +1,227 @@
+"""The geometric signatures of heterotypic interfacial tension (SPEC section 2).
+
+Every function takes a :class:`~hitgeom.measure.Tissue` first and its options as keywords, and
+returns a tidy pandas table (one row per cell or per facet); :func:`summary` turns them into
+the scalar signatures with bootstrap confidence intervals.
+
+Lengths are in the tissue's unit; ``l0`` is the characteristic cell length (mean volume)^(1/3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .tissue import Tissue
+
+#: default detection threshold for heterotypic facet areas, in units of l0^2 (the paper leaves
+#: it open; 0.05 l0^2 is ~7 voxel faces at 12 voxels per cell length)
+A_MIN = 0.05
+#: default radius of the neighbourhood whose heterotypic facets give the local interface normal,
+#: in units of l0 (SPEC: about 2 l0)
+NORMAL_RADIUS = 2.0
+
+
+def _heterotypic(tissue: Tissue):
+    """Facet mask of heterotypic facets and the orientation sign that makes their normals point
+    from types[0] to types[1]."""
+    codes = tissue.type_codes()
+    fi, fj = tissue.facet_index()
+    het = (codes[fi] >= 0) & (codes[fj] >= 0) & (codes[fi] != codes[fj])
+    sign = np.where(codes[fi] == 0, 1.0, -1.0)
+    return het, sign, fi, fj
+
+
+def interface_cells(tissue: Tissue) -> pd.DataFrame:
+    """Per cell: ``interface`` (has a heterotypic facet), ``bulk`` (has none) and ``excluded``
+    (cut by the image border or touching background: in neither group)."""
+    het, _, fi, fj = _heterotypic(tissue)
+    n = len(tissue.cells)
+    has = np.zeros(n, dtype=bool)
+    has[fi[het]] = True
+    has[fj[het]] = True
+    excluded = (tissue.cells["cut"].to_numpy(bool) | tissue.cells["background"].to_numpy(bool))
+    return pd.DataFrame({
+        "label": tissue.cells["label"].to_numpy(), "type": tissue.cells["type"].to_numpy(),
+        "interface": has & ~excluded, "bulk": ~has & ~excluded, "excluded": excluded,
+    })
+
+
+def shape_index(tissue: Tissue) -> pd.DataFrame:
+    """Per cell shape index ``s = area / volume^(2/3)`` with the interface / bulk flags."""
+    out = interface_cells(tissue)
+    out["shape_index"] = (tissue.cells["area"].to_numpy(float)
+                          / tissue.cells["volume"].to_numpy(float) ** (2.0 / 3.0))
+    return out
+
+
+def interface_normals(tissue: Tissue, *, radius: float = NORMAL_RADIUS) -> pd.DataFrame:
+    """Local interface normal and plane point for every cell near the interface.
+
+    The normal is the area-weighted sum of the oriented normals (types[0] -> types[1]) of the
+    heterotypic facets whose centroids lie within ``radius * l0`` of the cell's centroid; the
+    plane point is their area-weighted centroid. Flat and curved interfaces alike.
+
+    Returns a table with ``label``, ``nx, ny, nz`` (NaN where no heterotypic facet is near),
+    ``px, py, pz`` and ``n_facets``.
+    """
+    from scipy.spatial import cKDTree
+
+    het, sign, fi, _ = _heterotypic(tissue)
+    cells = tissue.positions()
+    f = tissue.facets[het]
+    fpos = f[["x", "y", "z"]].to_numpy(float)
+    fnorm = f[["nx", "ny", "nz"]].to_numpy(float) * sign[het][:, None]
+    fa = f["area"].to_numpy(float)
+    n = len(cells)
+    normal = np.zeros((n, 3))
+    point = np.zeros((n, 3))
+    weight = np.zeros(n)
+    count = np.zeros(n, dtype=np.int64)
+    r = radius * tissue.l0
+    if len(fa):
+        if tissue.box is not None:
+            box = tissue.box
+            kw = {"boxsize": box}
+            a, b = np.mod(cells, box), np.mod(fpos, box)
+            a[a >= box] = 0.0
+            b[b >= box] = 0.0
+        else:
+            kw, a, b = {}, cells, fpos
+        pairs = cKDTree(a, **kw).sparse_distance_matrix(cKDTree(b, **kw), r, output_type="ndarray")
+        ci, fk = pairs["i"], pairs["j"]
+        np.add.at(normal, ci, fa[fk, None] * fnorm[fk])
+        rel = tissue.delta(cells[ci], fpos[fk])  # facet centroid relative to the cell
+        np.add.at(point, ci, fa[fk, None] * rel)
+        np.add.at(weight, ci, fa[fk])
+        np.add.at(count, ci, 1)
+    norm = np.linalg.norm(normal, axis=1)
+    ok = norm > 0
+    nrm = np.full((n, 3), np.nan)
+    nrm[ok] = normal[ok] / norm[ok, None]
+    pp = np.full((n, 3), np.nan)
+    pp[ok] = cells[ok] + point[ok] / weight[ok, None]
+    return pd.DataFrame({
+        "label": tissue.cells["label"].to_numpy(),
+        "nx": nrm[:, 0], "ny": nrm[:, 1], "nz": nrm[:, 2],
+        "px": pp[:, 0], "py": pp[:, 1], "pz": pp[:, 2], "n_facets": count,
+    })
+
+
+def _normals_array(tissue, normals):
+    if normals is None:
+        normals = interface_normals(tissue)
+    return normals[["nx", "ny", "nz"]].to_numpy(float), normals[["px", "py", "pz"]].to_numpy(float)
+
+
+def orientation(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Long axis of every interface cell and its angle to the local interface normal.
+
+    The long axis is the eigenvector of the largest eigenvalue of the cell's gyration tensor
+    (the axis of the smallest moment of inertia). ``theta`` in [0, 90] degrees; isotropic cells
+    give p(theta) ~ sin(theta). ``nematic`` is (3 cos^2 theta - 1) / 2, whose mean is S_n;
+    ``elongation`` is sqrt(largest / smallest eigenvalue).
+    """
+    flags = interface_cells(tissue)
+    sel = flags["interface"].to_numpy()
+    nrm, _ = _normals_array(tissue, normals)
+    w, v = np.linalg.eigh(tissue.gyration()[sel])
+    axis = v[:, :, 2]
+    c = np.abs(np.einsum("ij,ij->i", axis, nrm[sel]))
+    c = np.clip(c, 0.0, 1.0)
+    return pd.DataFrame({
+        "label": flags["label"].to_numpy()[sel], "type": flags["type"].to_numpy()[sel],
+        "axis_x": axis[:, 0], "axis_y": axis[:, 1], "axis_z": axis[:, 2],
+        "theta_deg": np.degrees(np.arccos(c)), "nematic": 1.5 * c**2 - 0.5,
+        "elongation": np.sqrt(w[:, 2] / np.maximum(w[:, 0], 1e-300)),
+    })
+
+
+def heterotypic_facets(tissue: Tissue, *, a_min: float = A_MIN) -> pd.DataFrame:
+    """Per heterotypic facet: its area, its area in units of l0^2 and whether it is
+    ``observable`` (area >= a_min l0^2). Facets of flagged cells are left out."""
+    het, _, fi, fj = _heterotypic(tissue)
+    flags = interface_cells(tissue)["excluded"].to_numpy()
+    keep = het & ~flags[fi] & ~flags[fj]
+    f = tissue.facets[keep]
+    a = f["area"].to_numpy(float)
+    l0 = tissue.l0
+    return pd.DataFrame({"i": f["i"].to_numpy(), "j": f["j"].to_numpy(), "area": a,
+                         "area_l0": a / l0**2, "observable": a / l0**2 >= a_min})
+
+
+def bimodality(x) -> float:
+    """Sarle's bimodality coefficient (skewness^2 + 1) / (excess kurtosis + 3 (n-1)^2/((n-2)(n-3)));
+    above 5/9 ~ 0.555 suggests a bimodal (or strongly skewed) distribution."""
+    from scipy.stats import kurtosis, skew
+
+    x = np.asarray(x, float)
+    n = len(x)
+    if n < 4:
+        return float("nan")
+    g, k = skew(x, bias=False), kurtosis(x, bias=False)
+    return float((g * g + 1.0) / (k + 3.0 * (n - 1) ** 2 / ((n - 2) * (n - 3))))
+
+
+def registry(tissue: Tissue, *, partner: str = "largest_facet",
+             normals: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Registry R = 1 - d / l0 across the interface.
+
+    ``partner="largest_facet"``: one row per interface cell, its partner being the heterotypic
+    neighbour with the largest shared facet. ``partner="all"``: one row per heterotypic facet.
+    d is the distance between the two cell centres with the component along the local normal
+    (of cell i) removed.
+    """
+    if partner not in ("largest_facet", "all"):
+        raise ValueError(f"partner must be 'largest_facet' or 'all'; got {partner!r}")
+    het, _, fi, fj = _heterotypic(tissue)
+    flags = interface_cells(tissue)
+    excl = flags["excluded"].to_numpy()
+    keep = het & ~excl[fi] & ~excl[fj]
+    a = tissue.facets["area"].to_numpy(float)[keep]
+    ii, jj = fi[keep], fj[keep]
+    if partner == "largest_facet":
+        # both orientations: each interface cell picks among its heterotypic facets
+        cell = np.concatenate([ii, jj])
+        other = np.concatenate([jj, ii])
+        area = np.concatenate([a, a])
+        order = np.lexsort((-area, cell))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = cell[order][1:] != cell[order][:-1]
+        pick = order[first]
+        ii, jj, a = cell[pick], other[pick], area[pick]
+    pos = tissue.positions()
+    nrm, _ = _normals_array(tissue, normals)
+    d = tissue.delta(pos[ii], pos[jj])
+    n = nrm[ii]
+    d_plane = d - np.einsum("ij,ij->i", d, n)[:, None] * n
+    dist = np.linalg.norm(d_plane, axis=1)
+    labels = tissue.cells["label"].to_numpy()
+    return pd.DataFrame({"label": labels[ii], "partner": labels[jj], "type": tissue.cells["type"].to_numpy()[ii],
+                         "shared_area": a, "d": dist, "registry": 1.0 - dist / tissue.l0})
+
+
+def heights(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Signed distance of every interface cell's centre from its local interface plane (positive
+    on the types[1] side). Their spread per type is Delta z."""
+    flags = interface_cells(tissue)
+    sel = flags["interface"].to_numpy()
+    nrm, pp = _normals_array(tissue, normals)
+    pos = tissue.positions()
+    h = np.einsum("ij,ij->i", pos[sel] - pp[sel], nrm[sel])
+    return pd.DataFrame({"label": flags["label"].to_numpy()[sel], "type": flags["type"].to_numpy()[sel],
+                         "height": h})
+
+
+def demixing(tissue: Tissue) -> pd.DataFrame:
+    """Per cell demixing parameter DP_i = 2 (N_s / N_t - 1/2) over its distinct neighbours."""
+    fi, fj = tissue.facet_index()
+    t = tissue.cells["type"].astype(str).to_numpy()
+    pairs = np.unique(np.stack([np.concatenate([fi, fj]), np.concatenate([fj, fi])], axis=1), axis=0)
+    n = len(t)
+    total = np.bincount(pairs[:, 0], minlength=n)
+    same = np.bincount(pairs[:, 0], weights=(t[pairs[:, 0]] == t[pairs[:, 1]]).astype(float), minlength=n)
+    flags = interface_cells(tissue)
+    return pd.DataFrame({"label": tissue.cells["label"].to_numpy(), "type": t,
+                         "demixing": 2.0 * (same / np.maximum(total, 1) - 0.5),
+                         "excluded": flags["excluded"].to_numpy()})

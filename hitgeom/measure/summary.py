@@ -1,0 +1,81 @@
+"""Scalar signatures with bootstrap confidence intervals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import signatures as sig
+from .tissue import Tissue
+
+
+def _bootstrap(values, stat, n_boot, rng, level):
+    """Statistic, percentile CI and sample size; values is an array or a tuple of arrays
+    resampled together (same rows)."""
+    cols = values if isinstance(values, tuple) else (values,)
+    n = len(cols[0])
+    if n == 0:
+        return {"value": float("nan"), "ci_low": float("nan"), "ci_high": float("nan"), "n": 0}
+    value = float(stat(*cols))
+    if n < 2 or n_boot <= 0:
+        return {"value": value, "ci_low": float("nan"), "ci_high": float("nan"), "n": int(n)}
+    idx = rng.integers(0, n, size=(n_boot, n))
+    boots = np.array([stat(*(c[row] for c in cols)) for row in idx])
+    lo, hi = np.nanpercentile(boots, [50 * (1 - level), 50 * (1 + level)])
+    return {"value": value, "ci_low": float(lo), "ci_high": float(hi), "n": int(n)}
+
+
+def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float = 0.95,
+            a_min: float = sig.A_MIN, radius: float = sig.NORMAL_RADIUS) -> dict:
+    """Every scalar signature of a tissue with a bootstrap confidence interval.
+
+    Cell-based signatures are resampled over interface (or bulk) cells, facet-based ones over
+    heterotypic facets. Each entry is ``{"value", "ci_low", "ci_high", "n"}`` with ``n`` the
+    number of cells or facets it rests on.
+
+    Raises
+    ------
+    ValueError
+        If the tissue has no heterotypic contact.
+    """
+    normals = sig.interface_normals(tissue, radius=radius)
+    flags = sig.interface_cells(tissue)
+    if not flags["interface"].any():
+        raise ValueError(
+            f"no heterotypic contact between {tissue.types[0]} and {tissue.types[1]} cells "
+            "(outside the flagged border cells): there is no interface to measure"
+        )
+    rng = np.random.default_rng(seed)
+    s = sig.shape_index(tissue)
+    o = sig.orientation(tissue, normals=normals)
+    f = sig.heterotypic_facets(tissue, a_min=a_min)
+    r = sig.registry(tissue, normals=normals)
+    h = sig.heights(tissue, normals=normals)
+    dp = sig.demixing(tissue)
+    types = tissue.types
+
+    def spread(hv, tv):
+        out = [np.std(hv[tv == t]) for t in types if np.count_nonzero(tv == t) > 1]
+        return float(np.mean(out)) if out else float("nan")
+
+    def mean_obs(a, obs):
+        return float(np.mean(a[obs])) if obs.any() else float("nan")
+
+    res = {
+        "s_boundary": _bootstrap(s["shape_index"].to_numpy()[s["interface"].to_numpy()], np.mean, n_boot, rng, level),
+        "s_bulk": _bootstrap(s["shape_index"].to_numpy()[s["bulk"].to_numpy()], np.mean, n_boot, rng, level),
+        "nematic_order": _bootstrap(o["nematic"].to_numpy(), np.mean, n_boot, rng, level),
+        "mean_theta_deg": _bootstrap(o["theta_deg"].to_numpy(), np.mean, n_boot, rng, level),
+        "elongation": _bootstrap(o["elongation"].to_numpy(), np.mean, n_boot, rng, level),
+        "registry": _bootstrap(r["registry"].to_numpy(), np.mean, n_boot, rng, level),
+        "delta_z": _bootstrap((h["height"].to_numpy(), h["type"].astype(str).to_numpy()), spread, n_boot, rng, level),
+        "facet_fraction_below_min": _bootstrap((~f["observable"].to_numpy()).astype(float), np.mean, n_boot, rng, level),
+        "facet_mean_observable_area_l0": _bootstrap((f["area_l0"].to_numpy(), f["observable"].to_numpy()),
+                                                    mean_obs, n_boot, rng, level),
+        "facet_bimodality": _bootstrap(f["area_l0"].to_numpy(), sig.bimodality, n_boot, rng, level),
+        "demixing": _bootstrap(dp["demixing"].to_numpy()[~dp["excluded"].to_numpy()], np.mean, n_boot, rng, level),
+    }
+    res["_meta"] = {"types": list(types), "unit": tissue.unit, "l0": tissue.l0, "a_min_l0sq": a_min,
+                    "normal_radius_l0": radius, "confidence_level": level, "n_boot": n_boot,
+                    "n_cells": int(len(tissue.cells)), "n_interface_cells": int(flags["interface"].sum()),
+                    "n_bulk_cells": int(flags["bulk"].sum()), "n_excluded_cells": int(flags["excluded"].sum())}
+    return res

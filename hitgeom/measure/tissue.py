@@ -1,0 +1,129 @@
+"""One representation of a tissue, whatever its source: a table of cells and a table of facets."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+CELL_COLUMNS = ["label", "type", "x", "y", "z", "volume", "area",
+                "gxx", "gyy", "gzz", "gxy", "gxz", "gyz", "cut", "background"]
+FACET_COLUMNS = ["i", "j", "area", "x", "y", "z", "nx", "ny", "nz"]
+
+
+@dataclass(frozen=True)
+class Tissue:
+    """Cells and the facets between them, in physical units.
+
+    Attributes
+    ----------
+    cells : pandas.DataFrame
+        One row per cell: ``label``; ``type`` (any string, exactly two types take part in an
+        interface); centroid ``x, y, z``; ``volume``; surface ``area``; the second-moment
+        (gyration) tensor per unit volume ``gxx .. gyz`` (length^2); flags ``cut`` (touches the
+        image border) and ``background`` (touches label 0). Flagged cells are measured but left
+        out of interface and bulk statistics.
+    facets : pandas.DataFrame
+        One row per contact between two cells: labels ``i < j``; ``area``; centroid ``x, y, z``;
+        unit normal ``nx, ny, nz`` pointing from i to j.
+    box : (3,) ndarray or None
+        Periodic box (x, y, z) for a simulated tissue; None for an image.
+    types : tuple of two str
+        The two interface types, in the order that orients normals (from ``types[0]`` to
+        ``types[1]``).
+    unit : str
+        Length unit ("l0" for simulations, "um" for microscopy).
+    """
+
+    cells: pd.DataFrame
+    facets: pd.DataFrame
+    box: np.ndarray | None
+    types: tuple[str, str]
+    unit: str = "l0"
+
+    def __post_init__(self):
+        missing = [c for c in CELL_COLUMNS if c not in self.cells.columns]
+        if missing:
+            raise ValueError(f"the cell table lacks column(s) {', '.join(missing)}")
+        missing = [c for c in FACET_COLUMNS if c not in self.facets.columns]
+        if missing:
+            raise ValueError(f"the facet table lacks column(s) {', '.join(missing)}")
+        present = sorted(set(self.cells["type"].astype(str)))
+        if len(present) < 2:
+            only = present[0] if present else "none"
+            raise ValueError(
+                f"the tissue has one cell type only ({only}): signatures of an interface need two; "
+                "check the type map"
+            )
+        if len(self.types) != 2 or set(self.types) - set(present):
+            raise ValueError(f"types must name two of the tissue's types {present}; got {self.types}")
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def l0(self) -> float:
+        """Characteristic cell length: (mean cell volume)^(1/3)."""
+        return float(np.mean(self.cells["volume"])) ** (1.0 / 3.0)
+
+    def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """b - a, with the minimum image in a periodic box."""
+        d = np.asarray(b, float) - np.asarray(a, float)
+        if self.box is not None:
+            d = d - self.box * np.round(d / self.box)
+        return d
+
+    def positions(self) -> np.ndarray:
+        return self.cells[["x", "y", "z"]].to_numpy(float)
+
+    def gyration(self) -> np.ndarray:
+        c = self.cells
+        g = np.empty((len(c), 3, 3))
+        for (a, b), name in {(0, 0): "gxx", (1, 1): "gyy", (2, 2): "gzz", (0, 1): "gxy",
+                             (0, 2): "gxz", (1, 2): "gyz"}.items():
+            g[:, a, b] = g[:, b, a] = c[name].to_numpy(float)
+        return g
+
+    def type_codes(self) -> np.ndarray:
+        """Per cell: 0 for types[0], 1 for types[1], -1 for any other type."""
+        t = self.cells["type"].astype(str).to_numpy()
+        return np.where(t == self.types[0], 0, np.where(t == self.types[1], 1, -1))
+
+    def facet_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Row positions (in ``cells``) of every facet's two cells."""
+        pos = pd.Series(np.arange(len(self.cells)), index=self.cells["label"].to_numpy())
+        return pos.loc[self.facets["i"].to_numpy()].to_numpy(), pos.loc[self.facets["j"].to_numpy()].to_numpy()
+
+    # ------------------------------------------------------------------ sources
+    @classmethod
+    def from_tessellation(cls, tess, types, type_names=("A", "B")) -> "Tissue":
+        """An exact tissue from a periodic :class:`~hitgeom.geometry.Tessellation`.
+
+        ``types`` are the cell types (N,) as 0/1 codes or as names; lengths are in the points'
+        units (l0 for hitgeom's simulations).
+        """
+        t = np.asarray(types)
+        if t.shape != (tess.n_cells,):
+            raise ValueError(f"types must have one entry per cell ({tess.n_cells}); got shape {t.shape}")
+        if np.issubdtype(t.dtype, np.integer):
+            names = np.asarray(type_names, dtype=object)[t]
+        else:
+            names = t.astype(str)
+        c, g = tess.centroids, tess.gyration_tensors
+        cells = pd.DataFrame({
+            "label": np.arange(tess.n_cells), "type": names,
+            "x": c[:, 0], "y": c[:, 1], "z": c[:, 2], "volume": tess.volumes, "area": tess.areas,
+            "gxx": g[:, 0, 0], "gyy": g[:, 1, 1], "gzz": g[:, 2, 2],
+            "gxy": g[:, 0, 1], "gxz": g[:, 0, 2], "gyz": g[:, 1, 2],
+            "cut": False, "background": False,
+        })
+        keep = ~tess.facet_zero_area & (tess.facet_pairs[:, 0] != tess.facet_pairs[:, 1])
+        fc, fn = tess.facet_centroids[keep], tess.facet_normals[keep]
+        facets = pd.DataFrame({
+            "i": tess.facet_pairs[keep, 0], "j": tess.facet_pairs[keep, 1],
+            "area": tess.facet_areas[keep],
+            "x": fc[:, 0], "y": fc[:, 1], "z": fc[:, 2], "nx": fn[:, 0], "ny": fn[:, 1], "nz": fn[:, 2],
+        })
+        present = [n for n in type_names if n in set(names)] if np.issubdtype(t.dtype, np.integer) \
+            else sorted(set(names))
+        return cls(cells=cells, facets=facets, box=np.asarray(tess.box, float).copy(),
+                   types=tuple(present[:2]) if len(present) >= 2 else tuple(present), unit="l0")
