@@ -16,7 +16,7 @@ import sys
 from .._version import __version__
 
 #: subcommand modules, in the order ``hitgeom --help`` lists them
-COMMANDS = ("info", "simulate", "minimize")
+COMMANDS = ("info", "measure", "simulate", "minimize")
 
 
 def build_parser() -> argparse.ArgumentParser:

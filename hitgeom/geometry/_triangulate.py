@@ -15,7 +15,7 @@ from ._validate import GeometryError, find_coincident
 #: Relative volume below which a tetrahedron counts as flat (6 V <= tol * longest_edge^3).
 FLAT_TOL = 1e-10
 #: Qhull options tried in turn; the joggled one only if the exact one reports a precision error.
-QHULL_OPTIONS = ("Qbb Qz", "Qbb Qz QJ")
+QHULL_OPTIONS = ("Qbb Qz", "Qbb QJ")
 #: Initial image padding, in mean point spacings; grown by GROWTH until the triangulation
 #: verifies. Delaunay neighbours of Poisson points near the box faces reach 2.2-2.5 spacings
 #: and grow slowly with N (the extreme of more boundary cells). Measured first widths that
@@ -46,9 +46,9 @@ class Triangulation:
     n_added_images: int = 0  # images added beyond the padding (Bowyer-Watson path)
 
 
-def _qhull(P: np.ndarray, points: np.ndarray, box: np.ndarray):
+def _qhull(P: np.ndarray, points: np.ndarray, box: np.ndarray, options=QHULL_OPTIONS):
     last_error = None
-    for opts in QHULL_OPTIONS:
+    for opts in options:
         try:
             tri = Delaunay(P, qhull_options=opts)
         except QhullError as exc:  # precision trouble on degenerate input: try the next option
@@ -204,7 +204,10 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
         H, U, D, E = K.circumcentres(P, S)
         src = K.flat_sources(S, NB, D, E, FLAT_TOL)
         n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False)
-        if n_bad == 0:
+        # an original on the hull of the extended set (a void in the padding, as when all points
+        # of a tiny box sit at one end) has an open star that no circumsphere test can see
+        open_star = bool(((S < n).any(axis=1) & (NB < 0).any(axis=1)).any())
+        if n_bad == 0 and not open_star:
             return _finish(P, idx, shifts, S, NB, H, U, src, width, opts)
         width += GROWTH * spacing
     raise GeometryError(  # pragma: no cover - would need a pathological point set

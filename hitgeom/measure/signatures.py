@@ -157,8 +157,8 @@ def bimodality(x) -> float:
 
     x = np.asarray(x, float)
     n = len(x)
-    if n < 4:
-        return float("nan")
+    if n < 4 or np.ptp(x) <= 1e-12 * max(1.0, float(np.abs(x).max())):
+        return float("nan")  # undefined for fewer than 4 values or a constant
     g, k = skew(x, bias=False), kurtosis(x, bias=False)
     return float((g * g + 1.0) / (k + 3.0 * (n - 1) ** 2 / ((n - 2) * (n - 3))))
 

@@ -19,7 +19,9 @@ def _bootstrap(values, stat, n_boot, rng, level):
     if n < 2 or n_boot <= 0:
         return {"value": value, "ci_low": float("nan"), "ci_high": float("nan"), "n": int(n)}
     idx = rng.integers(0, n, size=(n_boot, n))
-    boots = np.array([stat(*(c[row] for c in cols)) for row in idx])
+    boots = np.array([stat(*(c[row] for c in cols)) for row in idx], dtype=float)
+    if np.isnan(boots).all():
+        return {"value": value, "ci_low": float("nan"), "ci_high": float("nan"), "n": int(n)}
     lo, hi = np.nanpercentile(boots, [50 * (1 - level), 50 * (1 + level)])
     return {"value": value, "ci_low": float(lo), "ci_high": float(hi), "n": int(n)}
 
@@ -35,15 +37,21 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
     Raises
     ------
     ValueError
-        If the tissue has no heterotypic contact.
+        If the tissue has no heterotypic contact at all. (When every interface cell is flagged,
+        the values are NaN with n = 0 and ``_meta["warnings"]`` says why.)
     """
+    het, _, _, _ = sig._heterotypic(tissue)
+    if not het.any():
+        raise ValueError(
+            f"no heterotypic contact between {tissue.types[0]} and {tissue.types[1]} cells: there is "
+            "no interface to measure (check the type map)"
+        )
     normals = sig.interface_normals(tissue, radius=radius)
     flags = sig.interface_cells(tissue)
+    warnings = []
     if not flags["interface"].any():
-        raise ValueError(
-            f"no heterotypic contact between {tissue.types[0]} and {tissue.types[1]} cells "
-            "(outside the flagged border cells): there is no interface to measure"
-        )
+        warnings.append("every cell at the interface touches the image border or background: "
+                        "the signatures rest on no cell (image a larger region)")
     rng = np.random.default_rng(seed)
     s = sig.shape_index(tissue)
     o = sig.orientation(tissue, normals=normals)
@@ -77,5 +85,6 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
     res["_meta"] = {"types": list(types), "unit": tissue.unit, "l0": tissue.l0, "a_min_l0sq": a_min,
                     "normal_radius_l0": radius, "confidence_level": level, "n_boot": n_boot,
                     "n_cells": int(len(tissue.cells)), "n_interface_cells": int(flags["interface"].sum()),
-                    "n_bulk_cells": int(flags["bulk"].sum()), "n_excluded_cells": int(flags["excluded"].sum())}
+                    "n_bulk_cells": int(flags["bulk"].sum()), "n_excluded_cells": int(flags["excluded"].sum()),
+                    "warnings": warnings}
     return res

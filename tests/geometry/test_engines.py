@@ -40,3 +40,16 @@ def test_engines_give_identical_facets():
     ka, kb = key(a), key(b)
     assert set(ka) == set(kb)
     assert max(abs(ka[k] - kb[k]) for k in ka) < 1e-12
+
+
+def test_void_in_the_padding_is_seen():
+    """Found by hypothesis: four points at one end of a long thin box leave a void in the image
+    padding; the star of the point next to it was open (on the hull), which no circumsphere test
+    sees, and two cells came out 25-60 % too small. Volumes from freud (voro++)."""
+    p = np.array([[0.5957946, 2.47810522, 0.72723874], [0.23917073, 2.23997067, 0.77053937],
+                  [0.64453354, 3.16675473, 0.17573058], [0.03956083, 2.19703062, 0.73611489]])
+    box = np.array([0.79370053, 3.1748021, 0.79370053])
+    for method in ("auto", "qhull"):
+        t = tessellate(p, box, method=method)
+        np.testing.assert_allclose(t.volumes, [0.25866641, 0.29426618, 0.91121434, 0.53585299], rtol=1e-6)
+        assert t.volumes.sum() == pytest.approx(np.prod(box), rel=1e-12)
