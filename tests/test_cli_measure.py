@@ -58,3 +58,31 @@ def test_float_image_and_bad_types_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "one cell type only" in err and "Traceback" not in err
     assert main(["measure", str(stack), "--types", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "o")]) == 2
+
+
+def test_measure_a_surface_mesh(tmp_path, capsys):
+    """Two unit cubes sharing a face, as one multi-material surface (labels per triangle)."""
+    import meshio
+    import trimesh
+
+    a = trimesh.creation.box(bounds=[[0, 0, 0], [1, 1, 1]])
+    b = trimesh.creation.box(bounds=[[1, 0, 0], [2, 1, 1]])
+    ta, tb = a.triangles, b.triangles
+    shared_a = np.isclose(ta[:, :, 0], 1).all(axis=1)
+    shared_b = np.isclose(tb[:, :, 0], 1).all(axis=1)
+    tris = np.concatenate([ta, tb[~shared_b]])
+    labs = np.concatenate([np.where(shared_a[:, None], [1, 2], [1, 0]), np.tile([2, 0], ((~shared_b).sum(), 1))])
+    mesh = meshio.Mesh(tris.reshape(-1, 3), [("triangle", np.arange(len(tris) * 3).reshape(-1, 3))],
+                       cell_data={"BoundaryLabels": [labs]})
+    mesh.write(tmp_path / "cubes.vtu")
+    (tmp_path / "t.csv").write_text("label,type\n1,A\n2,B\n")
+    out = tmp_path / "out"
+    assert main(["measure", str(tmp_path / "cubes.vtu"), "--types", str(tmp_path / "t.csv"), "-o", str(out),
+                 "--n-boot", "10", "--no-figure"]) == 0
+    cells = pd.read_csv(out / "cells.csv")
+    np.testing.assert_allclose(cells["volume"], 1.0)
+    np.testing.assert_allclose(cells["area"], 6.0)
+    facets = pd.read_csv(out / "facets.csv")
+    assert len(facets) == 1 and facets["area"].iloc[0] == 1.0 and facets["nx"].iloc[0] == 1.0
+    report = json.loads(capsys.readouterr().out)
+    assert report["warnings"]  # both cubes touch background: no cell to rest signatures on

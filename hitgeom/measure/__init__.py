@@ -1,7 +1,8 @@
 """The signatures of heterotypic interfacial tension, measured on any tissue.
 
 Build a :class:`Tissue` from a source (:meth:`Tissue.from_tessellation` for simulations,
-:func:`from_labels` for segmented label volumes), then call the signature functions, each of
+:func:`from_labels` for segmented label volumes, :func:`from_surface_mesh` and
+:func:`from_cell_meshes` for meshes), then call the signature functions, each of
 which returns a tidy table, or :func:`summary` for all scalar signatures with bootstrap CIs::
 
     from hitgeom import measure
@@ -11,13 +12,15 @@ which returns a tidy table, or :func:`summary` for all scalar signatures with bo
 """
 
 from .labels import from_labels
+from .meshes import from_cell_meshes, from_surface_mesh
 from .signatures import (A_MIN, NORMAL_RADIUS, bimodality, demixing, heights, heterotypic_facets,
                          interface_cells, interface_normals, orientation, registry, shape_index)
 from .summary import summary
 from .tissue import Tissue
 
 __all__ = [
-    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "from_labels", "heights",
+    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "from_cell_meshes", "from_labels",
+    "from_surface_mesh", "heights",
     "heterotypic_facets", "interface_cells", "interface_normals", "orientation", "registry",
     "shape_index", "summary",
 ]

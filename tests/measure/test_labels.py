@@ -137,3 +137,21 @@ def test_type_image_majority_vote():
     a = measure.from_labels(labels, spacing, types=timg)
     want = {k: ("1" if v == "B" else "0") for k, v in types.items()}
     assert dict(zip(a.cells["label"], a.cells["type"])) == want
+
+
+def test_sphere_inside_gives_radial_normals_from_the_stack():
+    """A sphere of one type inside the other, rasterised: the local interface normals of the
+    label path point along the radius (A outside -> B inside)."""
+    points, box = data.random_points(512, seed=9)
+    d = points - box / 2
+    r = np.linalg.norm(d, axis=1)
+    labels, spacing = data.rasterize(points, box, voxels_per_l0=10)
+    types = {i + 1: ("B" if r[i] < 0.3 * box[0] else "A") for i in range(512)}
+    t = measure.from_labels(labels, spacing, types=types)
+    n = measure.interface_normals(t)
+    inter = measure.interface_cells(t)["interface"].to_numpy()
+    pos = t.positions()[inter] - box / 2
+    radial = -pos / np.linalg.norm(pos, axis=1)[:, None]
+    dots = np.sum(n[["nx", "ny", "nz"]].to_numpy()[inter] * radial, axis=1)
+    assert inter.sum() > 30
+    assert np.median(dots) > 0.9
