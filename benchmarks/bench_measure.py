@@ -6,7 +6,8 @@ A periodic Voronoi tissue of ``--cells`` cells is rasterised into a ``side^3`` u
 volume (cached as .npy in ``--cache``), then, in one process, timed and traced (tracemalloc
 peak, which numpy's allocations report to) for
 ``regionprops_table(labels, properties=("label", "area", "centroid", "inertia_tensor"))`` and
-for the whole ``from_labels`` measurement (volumes, moments, contacts, flags).
+for the whole ``from_labels`` measurement (volumes, moments, contacts, flags). Each is run twice:
+once timed, once under tracemalloc for the peak.
 """
 
 from __future__ import annotations
@@ -20,10 +21,13 @@ import numpy as np
 
 
 def _measure(fn):
-    tracemalloc.start()
+    """Wall time of a plain run, then the traced peak of a second run (tracing slows
+    Python-heavy code, so it is kept out of the timing)."""
     t0 = time.perf_counter()
     out = fn()
     dt = time.perf_counter() - t0
+    tracemalloc.start()
+    fn()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return out, dt, peak

@@ -155,3 +155,16 @@ def test_sphere_inside_gives_radial_normals_from_the_stack():
     dots = np.sum(n[["nx", "ny", "nz"]].to_numpy()[inter] * radial, axis=1)
     assert inter.sum() > 30
     assert np.median(dots) > 0.9
+
+
+def test_zarr_volume_is_read_slab_by_slab(tmp_path):
+    """An on-disk zarr array gives the in-memory result (only slabs are ever loaded)."""
+    import zarr
+
+    _, _, _, labels, spacing, types = _stack(n=64, seed=4)
+    z = zarr.open(str(tmp_path / "l.zarr"), mode="w", shape=labels.shape, dtype=labels.dtype, chunks=(8, 32, 32))
+    z[:] = labels
+    a = measure.from_labels(z, spacing, types=types, slab=8)
+    b = measure.from_labels(labels, spacing, types=types)
+    np.testing.assert_allclose(a.cells["volume"], b.cells["volume"], rtol=1e-12)
+    np.testing.assert_allclose(a.facets["area"], b.facets["area"], rtol=1e-12)

@@ -88,3 +88,11 @@ def test_bimodality_coefficient():
     assert measure.bimodality(rng.normal(size=5000)) < 0.4
     two = np.concatenate([rng.normal(0, 0.1, 2500), rng.normal(3, 0.1, 2500)])
     assert measure.bimodality(two) > 0.8
+
+
+def test_registry_over_all_heterotypic_pairs(prisms):
+    r = measure.registry(prisms, partner="all")
+    assert len(r) == len(measure.heterotypic_facets(prisms))
+    np.testing.assert_allclose(r["registry"], 1.0, atol=1e-9)
+    with pytest.raises(ValueError, match="partner"):
+        measure.registry(prisms, partner="nearest")
