@@ -150,7 +150,8 @@ def _bin_points(X, box, nc):
 
 
 @njit(cache=True)
-def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present):
+def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present,
+                     present, layers):
     """Check that the Delaunay tetrahedra around the original points are those of the periodic set.
 
     A tetrahedron with an original vertex is Delaunay for the infinite periodic point set when
@@ -163,6 +164,10 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
     With ``check_present`` every such sphere is searched, and a present point strictly inside it
     also counts as a (fatal) violation: the tetrahedra around the originals are then verified
     to be Delaunay for the whole periodic set, whatever built them.
+
+    ``present`` (N, (2 layers + 1)^3) bool, when not empty, says which images are in the
+    extended set (for points that have moved since it was built); spheres inside ``[lo, hi)``
+    still skip the search, so the caller shrinks that region by the largest displacement.
 
     Returns
     -------
@@ -244,8 +249,14 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
                         dist2 = (y0 - H[s, 0]) ** 2 + (y1 - H[s, 1]) ** 2 + (y2 - H[s, 2]) ** 2
                         if dist2 >= r2_strict:
                             continue
-                        if not (y0 < lo[0] or y0 >= hi[0] or y1 < lo[1] or y1 >= hi[1]
-                                or y2 < lo[2] or y2 >= hi[2]):
+                        if present.shape[0] > 0:
+                            w = 2 * layers + 1
+                            inside_set = (abs(s0) <= layers and abs(s1) <= layers and abs(s2) <= layers
+                                          and present[j, ((s0 + layers) * w + s1 + layers) * w + s2 + layers])
+                        else:
+                            inside_set = not (y0 < lo[0] or y0 >= hi[0] or y1 < lo[1] or y1 >= hi[1]
+                                              or y2 < lo[2] or y2 >= hi[2])
+                        if inside_set:
                             if check_present:
                                 fatal = True
                             continue

@@ -81,6 +81,8 @@ def _grid(box: np.ndarray, n: int) -> np.ndarray:
     return np.maximum(1, np.floor(box / spacing)).astype(np.int64)
 
 
+NO_TABLE = np.zeros((0, 1), dtype=np.bool_)
+
 #: image padding of the Bowyer-Watson path, in mean spacings: thin, since the left-out images
 #: that turn out to be Delaunay neighbours are found and inserted afterwards
 BW_WIDTH = 1.25
@@ -107,11 +109,58 @@ def _strip_super(S, NB, n_tets):
     return np.ascontiguousarray(S[keep] - 4), np.ascontiguousarray(nb), keep
 
 
-def triangulate_bowyer_watson(points: np.ndarray, box: np.ndarray) -> Triangulation | None:
-    """The fast path: numba Bowyer-Watson on a thin image shell, then the left-out images that
-    the verification finds inside circumspheres are inserted until none is. Returns None when
-    its floating-point predicates could have produced an invalid triangulation (degenerate
-    input) or the result does not verify; the caller then uses Qhull."""
+@dataclass
+class BWState:
+    """The live Bowyer-Watson triangulation of the extended set, super-vertices 0..3 included
+    (what a kinetic tessellation keeps between steps)."""
+
+    V: np.ndarray  # (4 + M, 3) super-vertices then the extended points
+    idx: np.ndarray  # (M,) original index of every extended point
+    shifts: np.ndarray  # (M, 3) image shifts
+    S: np.ndarray  # (cap, 4) tetrahedra, rows 0 .. n_tets-1 alive
+    NB: np.ndarray
+    C: np.ndarray  # circumcentres
+    R2: np.ndarray  # squared circumradii
+    n_tets: int
+    last: int
+    lo: np.ndarray  # padded region at build time
+    hi: np.ndarray
+    width: float
+    n_added: int = 0
+
+
+def check_state(st: BWState, points, box, present: bool, table=NO_TABLE, layers: int = 0,
+                lo=None, hi=None):
+    """The circumsphere verification of a live state (see ``K.shell_violations``)."""
+    n = points.shape[0]
+    nc = _grid(box, n)
+    src = np.arange(st.n_tets, dtype=np.int64)
+    return K.shell_violations(st.V, points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi,
+                              st.S[: st.n_tets], st.C[: st.n_tets], src, 4, n, int(max(64, 8 * nc.prod())),
+                              present, table, layers)
+
+
+def insert_images(st: BWState, points, box, rows) -> bool:
+    """Insert images (original index, shift x, y, z) into a live state; False on failure."""
+    new_arr = np.asarray(rows, dtype=np.int64).reshape(-1, 4)
+    pos = points[new_arr[:, 0]] + box * new_arr[:, 1:]
+    first_new = len(st.V)
+    st.V = np.ascontiguousarray(np.concatenate([st.V, pos]))
+    st.idx = np.concatenate([st.idx, new_arr[:, 0]])
+    st.shifts = np.ascontiguousarray(np.concatenate([st.shifts, new_arr[:, 1:]]))
+    if st.n_tets + 8 * len(new_arr) + 64 > st.S.shape[0]:
+        return False
+    status, st.n_tets, st.last = BW.insert(st.V, np.arange(first_new, len(st.V)), st.S, st.NB, st.C, st.R2,
+                                           st.n_tets, st.last)
+    st.n_added += len(new_arr)
+    return status == BW.OK
+
+
+def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
+    """Numba Bowyer-Watson on a thin image shell, then the left-out images that the verification
+    finds inside circumspheres are inserted until none is. None when its floating-point
+    predicates could have produced an invalid triangulation (degenerate input) or the result
+    does not verify."""
     n = points.shape[0]
     spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
     width = BW_WIDTH * spacing
@@ -126,17 +175,11 @@ def triangulate_bowyer_watson(points: np.ndarray, box: np.ndarray) -> Triangulat
     status, n_tets, last = BW.insert(V, order, S, NB, C, R2, 1, 0)
     if status != BW.OK:
         return None
-    nc = _grid(box, n)
-    max_cells = int(max(64, 8 * nc.prod()))
-    # Bowyer-Watson never keeps a flat tetrahedron: every circumcentre is its own
-    def check(present: bool):
-        src = np.arange(n_tets, dtype=np.int64)
-        return K.shell_violations(V, points, box, nc, lo, hi, S[:n_tets], C[:n_tets], src, 4, n,
-                                  max_cells, present)
-
+    st = BWState(V=V, idx=idx, shifts=shifts, S=S, NB=NB, C=C, R2=R2, n_tets=n_tets, last=last,
+                 lo=lo, hi=hi, width=width)
     added: set[tuple[int, int, int, int]] = set()
     for _ in range(BW_MAX_ROUNDS):
-        n_bad, n_fatal, missing = check(False)
+        n_bad, n_fatal, missing = check_state(st, points, box, False)
         if n_fatal:
             return None
         if n_bad == 0:
@@ -146,29 +189,29 @@ def triangulate_bowyer_watson(points: np.ndarray, box: np.ndarray) -> Triangulat
         if not new:
             return None  # only present images reported: a rounding-level near-tie, let Qhull decide
         added.update(new)
-        new_arr = np.array(new, dtype=np.int64)
-        pos = points[new_arr[:, 0]] + box * new_arr[:, 1:]
-        first_new = len(V)
-        V = np.ascontiguousarray(np.concatenate([V, pos]))
-        idx = np.concatenate([idx, new_arr[:, 0]])
-        shifts = np.ascontiguousarray(np.concatenate([shifts, new_arr[:, 1:]]))
-        if n_tets + 8 * len(new_arr) + 64 > S.shape[0]:
-            return None
-        status, n_tets, last = BW.insert(V, np.arange(first_new, len(V)), S, NB, C, R2, n_tets, last)
-        if status != BW.OK:
+        if not insert_images(st, points, box, new):
             return None
     else:
         return None
     # the full check: no point of the periodic set, present or not, inside any circumsphere
     # around an original, so the stars of the originals are Delaunay whatever the predicates did
-    n_bad, _, _ = check(True)
-    if n_bad:
-        return None
-    S2, NB2, _ = _strip_super(S, NB, n_tets)
-    P = np.ascontiguousarray(V[4:])
+    n_bad, _, _ = check_state(st, points, box, True)
+    return None if n_bad else st
+
+
+def triangulation_of(st: BWState) -> Triangulation:
+    """The Triangulation (super-vertices stripped) of a live Bowyer-Watson state."""
+    S2, NB2, _ = _strip_super(st.S, st.NB, st.n_tets)
+    P = np.ascontiguousarray(st.V[4:])
     H, U, D, E = K.circumcentres(P, S2)
     src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)
-    return _finish(P, idx, shifts, S2, NB2, H, U, src, width, "bowyer-watson", len(added))
+    return _finish(P, st.idx, st.shifts, S2, NB2, H, U, src, st.width, "bowyer-watson", st.n_added)
+
+
+def triangulate_bowyer_watson(points: np.ndarray, box: np.ndarray) -> Triangulation | None:
+    """The fast path (see :func:`build_bowyer_watson`); None where Qhull must take over."""
+    st = build_bowyer_watson(points, box)
+    return None if st is None else triangulation_of(st)
 
 
 def triangulate(points: np.ndarray, box: np.ndarray, method: str = "auto") -> Triangulation:
@@ -203,7 +246,8 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
         S, NB, opts = _qhull(P, points, box)
         H, U, D, E = K.circumcentres(P, S)
         src = K.flat_sources(S, NB, D, E, FLAT_TOL)
-        n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False)
+        n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False,
+                                          NO_TABLE, 0)
         # an original on the hull of the extended set (a void in the padding, as when all points
         # of a tiny box sit at one end) has an open star that no circumsphere test can see
         open_star = bool(((S < n).any(axis=1) & (NB < 0).any(axis=1)).any())

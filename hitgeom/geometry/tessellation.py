@@ -67,15 +67,20 @@ class Tessellation:
     """
 
     def __init__(self, points: np.ndarray, box: np.ndarray, *, zero_area_tol: float = ZERO_AREA_TOL,
-                 method: str = "auto"):
+                 method: str = "auto", triangulation=None):
         self._box = box
         self._points = points
         n = points.shape[0]
         spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
         self._spacing = spacing
         self._zero_tol = zero_area_tol * spacing**2
-        tri = triangulate(points, box, method)
+        tri = triangulate(points, box, method) if triangulation is None else triangulation
         built = self._geometry(tri, VOLUME_RTOL if tri.method == "bowyer-watson" else QHULL_VOLUME_RTOL)
+        if built is None and triangulation is not None:
+            points = wrap(points, box)  # a kept triangulation that does not close: start afresh
+            self._points = points
+            tri = triangulate(points, box, method)
+            built = self._geometry(tri, VOLUME_RTOL if tri.method == "bowyer-watson" else QHULL_VOLUME_RTOL)
         if built is None and tri.method == "bowyer-watson":
             # the fast path's triangulation did not close every cell: rebuild with Qhull
             tri = triangulate(points, box, "qhull")

@@ -80,19 +80,26 @@ def rotate_polarity(polarity: np.ndarray, noise: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=1, keepdims=True)  # rounding only
 
 
-def forces(state: State, params: SimParams):
-    """Forces on every cell, with the tessellation and energy they came from."""
+def forces(state: State, params: SimParams, engine=None):
+    """Forces on every cell, with the tessellation and energy they came from.
+
+    ``engine``: a :class:`~hitgeom.geometry.kinetic.KineticTriangulation` to keep and repair the
+    triangulation between calls (same tessellation, less work); None builds afresh.
+    """
     if not params.interactions:
         return np.zeros_like(state.positions), StepInfo(None, 0.0)
-    tess = tessellate(state.positions, state.box, gradients=True)
+    if engine is not None:
+        tess = engine.tessellate(state.positions, gradients=True)
+    else:
+        tess = tessellate(state.positions, state.box, gradients=True)
     energy, w = energy_of(tess, state.types, s0=params.s0, sigma=params.sigma, kv=params.kv)
     return -tess.gradient(*w), StepInfo(tess, energy)
 
 
-def step(state: State, params: SimParams, rng: np.random.Generator):
+def step(state: State, params: SimParams, rng: np.random.Generator, engine=None):
     """One Euler-Maruyama step; returns ``(new_state, info)`` where ``info`` describes the
-    state the step started from."""
-    f, info = forces(state, params)
+    state the step started from. ``engine`` as in :func:`forces`."""
+    f, info = forces(state, params, engine)
     moved = state.positions + params.dt * (params.v0 * state.polarity + f)
     crossed = np.floor(moved / state.box).astype(np.int64)
     wrapped = moved - crossed * state.box

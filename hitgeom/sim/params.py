@@ -48,6 +48,11 @@ class SimParams:
         Intervals in steps; 0 switches a writer off (checkpoints cannot be switched off).
     interactions : bool
         False turns the Voronoi forces off (free self-propelled particles, a test).
+    kinetic : bool
+        Keep the Delaunay triangulation between steps and repair it by flips
+        (:class:`hitgeom.geometry.kinetic.KineticTriangulation`) instead of rebuilding it; the
+        forces are those of a fresh build to ~1e-12. It is rebuilt at every checkpoint, so a
+        resumed run stays bit for bit the same.
     """
 
     n: int = 512
@@ -65,6 +70,7 @@ class SimParams:
     trajectory_every: int = 1000
     checkpoint_every: int = 1000
     interactions: bool = True
+    kinetic: bool = False
 
     def __post_init__(self):
         def fail(msg):
@@ -101,8 +107,9 @@ class SimParams:
                 fail(f"{name} must be >= 0 (0 switches it off)")
         if self.checkpoint_every < 1:
             fail("checkpoint_every must be >= 1")
-        if not isinstance(self.interactions, bool):
-            fail(f"interactions must be true or false; got {self.interactions!r}")
+        for name in ("interactions", "kinetic"):
+            if not isinstance(getattr(self, name), bool):
+                fail(f"{name} must be true or false; got {getattr(self, name)!r}")
 
     # ------------------------------------------------------------------ files
     @classmethod

@@ -30,7 +30,7 @@ from .params import SimParams
 from .trajectory import append_frames, frame_of, truncate_frames
 
 LOG_COLUMNS = ["step", "time", "energy", "energy_per_cell", "mean_shape_index", "demixing",
-               "msd", "retessellations", "qhull_fallbacks", "wall_time_s"]
+               "msd", "retessellations", "qhull_fallbacks", "flips", "full_rebuilds", "wall_time_s"]
 
 
 def _fmt(v) -> str:
@@ -167,7 +167,8 @@ class Simulation:
             "demixing": float(np.mean(demixing(tess, state.types))) if tess is not None else float("nan"),
             "msd": mean_square_displacement(state.unwrapped, self.reference),
         }
-        row.update({k: self.counters[k] for k in ("retessellations", "qhull_fallbacks", "wall_time_s")})
+        row.update({k: self.counters.get(k, 0) for k in ("retessellations", "qhull_fallbacks", "flips",
+                                                           "full_rebuilds", "wall_time_s")})
         return row
 
     def _due(self, every: int, s: int) -> bool:
@@ -184,10 +185,24 @@ class Simulation:
             bar = tqdm(total=p.steps, initial=self.state.step, unit="step", desc="simulate", dynamic_ncols=True)
         t0 = time.perf_counter()
         wall0 = self.counters["wall_time_s"]
+        engine = None
+        if p.kinetic:
+            from ..geometry.kinetic import KineticTriangulation
+
+            engine = KineticTriangulation(self.state.box)
         try:
             while self.state.step < target:
                 s = self.state.step
-                new, info = step(self.state, p, self.rng)
+                if engine is not None and s % p.checkpoint_every == 0:
+                    engine.reset()  # rebuild where a resumed run would: bit-for-bit resume
+                rebuilds = engine.counters["full_rebuilds"] if engine is not None else 0
+                new, info = step(self.state, p, self.rng, engine)
+                if engine is not None:
+                    self.counters["flips"] = self.counters.get("flips", 0) + engine.last_flips
+                    self.counters["full_rebuilds"] = (self.counters.get("full_rebuilds", 0)
+                                                      + engine.counters["full_rebuilds"] - rebuilds)
+                elif info.tessellation is not None:
+                    self.counters["full_rebuilds"] = self.counters.get("full_rebuilds", 0) + 1
                 if info.tessellation is not None:
                     self.counters["retessellations"] += 1
                     if info.tessellation.diagnostics["method"] != "bowyer-watson":

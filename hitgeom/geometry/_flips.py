@@ -1,0 +1,230 @@
+"""Repair of a Delaunay triangulation whose points have moved, by bistellar flips (numba).
+
+After a small move every tetrahedron keeps its orientation (else the repair gives up and the
+caller rebuilds); the faces that violate the empty-circumsphere condition are flipped away:
+2-3 where the segment between the two apices crosses the shared face, 3-2 where it passes beside
+an edge of degree three. A coplanar (4-4) or otherwise stuck configuration makes the repair give
+up. Tetrahedra on the super-vertices (indices < 4) are left as they are: only the region around
+the real points has to be Delaunay, which the caller verifies.
+
+Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._bowyer_watson import _circumsphere, _flat_scale, _orient
+
+OK = 0
+FAIL_INVERTED = 1
+FAIL_DEGENERATE = 2
+FAIL_STUCK = 3
+FAIL_CAPACITY = 4
+
+#: relative margin of the in-sphere test (a point closer to the sphere counts as on it)
+_INSPHERE_RTOL = 1e-12
+
+
+@njit(cache=True, inline="always")
+def _real(S, t):
+    return S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4
+
+
+@njit(cache=True, inline="always")
+def _opposite(S, NB, t, k):
+    """(neighbour across face k of t, index of that face in it, its apex)."""
+    n = NB[t, k]
+    if n < 0:
+        return -1, -1, -1
+    for j in range(4):
+        if NB[n, j] == t:
+            return n, j, S[n, j]
+    return -1, -1, -1
+
+
+@njit(cache=True, inline="always")
+def _violates(V, S, NB, C, R2, t, k):
+    n, j, b = _opposite(S, NB, t, k)
+    if n < 0 or not _real(S, t) or not _real(S, n):
+        return False
+    d = (V[b, 0] - C[t, 0]) ** 2 + (V[b, 1] - C[t, 1]) ** 2 + (V[b, 2] - C[t, 2]) ** 2
+    return d < R2[t] * (1.0 - _INSPHERE_RTOL)
+
+
+@njit(cache=True, inline="always")
+def _face_nb(S, NB, t, v):
+    """Neighbour of t across the face opposite its vertex v."""
+    for x in range(4):
+        if S[t, x] == v:
+            return NB[t, x]
+    return -2
+
+
+@njit(cache=True, inline="always")
+def _relink(NB, x, old, new):
+    if x >= 0:
+        for y in range(4):
+            if NB[x, y] == old:
+                NB[x, y] = new
+                return
+
+
+@njit(cache=True)
+def _set_tet(V, S, NB, T, v0, v1, v2, v3, n0, n1, n2, n3):
+    """Write tetrahedron T with vertices v and neighbours n (n_i opposite v_i), positively."""
+    if _orient(V, v0, v1, v2, v3) < 0:
+        v0, v1 = v1, v0
+        n0, n1 = n1, n0
+    S[T, 0], S[T, 1], S[T, 2], S[T, 3] = v0, v1, v2, v3
+    NB[T, 0], NB[T, 1], NB[T, 2], NB[T, 3] = n0, n1, n2, n3
+
+
+@njit(cache=True)
+def _move_tet(S, NB, C, R2, src, dst):
+    """Move tetrahedron src into slot dst, relinking its neighbours."""
+    for x in range(4):
+        S[dst, x] = S[src, x]
+        NB[dst, x] = NB[src, x]
+        _relink(NB, NB[src, x], src, dst)
+    C[dst, 0], C[dst, 1], C[dst, 2] = C[src, 0], C[src, 1], C[src, 2]
+    R2[dst] = R2[src]
+
+
+@njit(cache=True)
+def repair(V, S, NB, C, R2, n_tets, max_flips):
+    """Make the triangulation of the moved points ``V`` Delaunay again around the real points.
+
+    Returns ``(status, n_tets, n_flips)``; on a non-OK status the arrays must be rebuilt.
+    """
+    cap = S.shape[0]
+    for t in range(n_tets):
+        # _circumsphere fails exactly on inverted or flat tetrahedra
+        if not _circumsphere(V, S, C, R2, t) and _real(S, t):
+            o = _orient(V, S[t, 0], S[t, 1], S[t, 2], S[t, 3])
+            return (FAIL_INVERTED if o <= 0.0 else FAIL_DEGENERATE), n_tets, 0
+    stack = np.empty(4 * n_tets + 64, dtype=np.int64)
+    top = 0
+    for t in range(n_tets):
+        for k in range(4):
+            if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):  # each face once
+                stack[top] = t
+                top += 1
+                break
+    flips = 0
+    skipped = 0
+    f = np.empty(3, dtype=np.int64)
+    while top > 0:
+        top -= 1
+        t = stack[top]
+        if t >= n_tets:
+            continue
+        for k in range(4):
+            if not _violates(V, S, NB, C, R2, t, k):
+                continue
+            n, j, b = _opposite(S, NB, t, k)
+            a = S[t, k]
+            q = 0
+            for x in range(4):
+                if x != k:
+                    f[q] = S[t, x]
+                    q += 1
+            o0 = _orient(V, f[0], f[1], a, b)
+            o1 = _orient(V, f[1], f[2], a, b)
+            o2 = _orient(V, f[2], f[0], a, b)
+            if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
+                return FAIL_DEGENERATE, n_tets, flips
+            if (o0 > 0) == (o1 > 0) == (o2 > 0):
+                # 2-3: replace t, n by three tetrahedra around the new edge a-b
+                if n_tets + 1 > cap or top + 3 > stack.shape[0]:
+                    return FAIL_CAPACITY, n_tets, flips
+                ext_a = np.empty(3, dtype=np.int64)  # neighbours of n opposite f[i] (faces with b)
+                ext_b = np.empty(3, dtype=np.int64)  # neighbours of t opposite f[i] (faces with a)
+                for i in range(3):
+                    ext_b[i] = _face_nb(S, NB, t, f[i])
+                    ext_a[i] = _face_nb(S, NB, n, f[i])
+                T0, T1, T2 = t, n, n_tets
+                n_tets += 1
+                ids = (T0, T1, T2)
+                for i in range(3):
+                    fi, fj, fk = f[i], f[(i + 1) % 3], f[(i + 2) % 3]
+                    # tetra (a, b, fi, fj): opposite a -> n's face opposite fk; opposite b -> t's
+                    # face opposite fk; opposite fi -> the new tet with (a, b, fj, fk);
+                    # opposite fj -> the new tet with (a, b, fk, fi)
+                    _set_tet(V, S, NB, ids[i], a, b, fi, fj, ext_a[(i + 2) % 3], ext_b[(i + 2) % 3],
+                             ids[(i + 1) % 3], ids[(i + 2) % 3])
+                for i in range(3):
+                    old_b = t
+                    old_a = n
+                    _relink(NB, ext_b[(i + 2) % 3], old_b, ids[i])
+                    _relink(NB, ext_a[(i + 2) % 3], old_a, ids[i])
+                for i in range(3):
+                    if not _circumsphere(V, S, C, R2, ids[i]):
+                        return FAIL_DEGENERATE, n_tets, flips
+                    stack[top] = ids[i]
+                    top += 1
+                flips += 1
+                break
+            # which edge does a-b pass beside? the orientation with the odd sign
+            odd = -1
+            if (o0 > 0) != (o1 > 0) and (o0 > 0) != (o2 > 0):
+                odd = 0
+            elif (o1 > 0) != (o0 > 0) and (o1 > 0) != (o2 > 0):
+                odd = 1
+            elif (o2 > 0) != (o0 > 0) and (o2 > 0) != (o1 > 0):
+                odd = 2
+            if odd < 0:
+                skipped += 1
+                continue  # not flippable now (two edges): perhaps after other flips
+            p0 = f[odd]
+            p1 = f[(odd + 1) % 3]
+            r = f[(odd + 2) % 3]
+            m = _face_nb(S, NB, t, r)  # across (a, p0, p1)
+            if m < 0 or _face_nb(S, NB, n, r) != m:
+                skipped += 1
+                continue  # edge p0-p1 has degree > 3: not flippable now
+            # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
+            t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
+            t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)
+            n_p0 = _face_nb(S, NB, n, p1)
+            n_p1 = _face_nb(S, NB, n, p0)
+            m_p0 = _face_nb(S, NB, m, p1)  # m's face (a, b, p0)
+            m_p1 = _face_nb(S, NB, m, p0)
+            A, B = t, n
+            # A = (a, b, r, p0): opposite a -> n_p0, opposite b -> t_p0, opposite r -> m_p0, opposite p0 -> B
+            _set_tet(V, S, NB, A, a, b, r, p0, n_p0, t_p0, m_p0, B)
+            _set_tet(V, S, NB, B, a, b, r, p1, n_p1, t_p1, m_p1, A)
+            _relink(NB, t_p0, t, A)
+            _relink(NB, n_p0, n, A)
+            _relink(NB, m_p0, m, A)
+            _relink(NB, t_p1, t, B)
+            _relink(NB, n_p1, n, B)
+            _relink(NB, m_p1, m, B)
+            if not _circumsphere(V, S, C, R2, A) or not _circumsphere(V, S, C, R2, B):
+                return FAIL_DEGENERATE, n_tets, flips
+            # m's slot is free: fill it with the last tetrahedron
+            last = n_tets - 1
+            if m != last:
+                _move_tet(S, NB, C, R2, last, m)
+                for y in range(top):
+                    if stack[y] == last:
+                        stack[y] = m
+            n_tets -= 1
+            A2 = m if A == last else A
+            B2 = m if B == last else B
+            stack[top] = A2
+            stack[top + 1] = B2
+            top += 2
+            flips += 1
+            break
+        if flips > max_flips:
+            return FAIL_STUCK, n_tets, flips
+    # nothing may be left violated (only faces passed over as unflippable can be)
+    if skipped == 0:
+        return OK, n_tets, flips
+    for t in range(n_tets):
+        for k in range(4):
+            if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):
+                return FAIL_STUCK, n_tets, flips
+    return OK, n_tets, flips

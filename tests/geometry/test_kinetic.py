@@ -1,0 +1,74 @@
+"""The kinetic triangulation gives, step after step, the tessellation of a fresh build."""
+
+import numpy as np
+import pytest
+
+from hitgeom import data
+from hitgeom.geometry import tessellate
+from hitgeom.geometry.kinetic import KineticTriangulation
+from hitgeom.sim import SimParams, State, energy_of, step
+from hitgeom.sim.dynamics import random_unit_vectors
+from hitgeom.sim.initial import initial_state
+from hitgeom.sim.run import _generators
+
+
+def _compare(kt, positions, box, types, s0=5.5, sigma=1.0):
+    a = kt.tessellate(positions, gradients=True)
+    b = tessellate(positions, box, gradients=True)
+    np.testing.assert_allclose(a.volumes, b.volumes, rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(a.areas, b.areas, rtol=1e-11, atol=1e-13)
+    np.testing.assert_array_equal(a.n_faces, b.n_faces)
+    _, wa = energy_of(a, types, s0=s0, sigma=sigma)
+    _, wb = energy_of(b, types, s0=s0, sigma=sigma)
+    fa, fb = -a.gradient(*wa), -b.gradient(*wb)
+    assert np.abs(fa - fb).max() <= 1e-11 * np.abs(fb).max()
+
+
+@pytest.mark.parametrize("s0,sigma,initial", [(5.5, 1.0, "bilayer"), (5.2, 0.0, "random"), (5.6, 2.0, "bilayer")])
+def test_dynamics_matches_fresh_builds_every_step(s0, sigma, initial):
+    """Fluid and solid, with and without tension: 150 steps of the model's dynamics, each
+    tessellation compared with a fresh build (forces to 1e-11 of the largest)."""
+    p = SimParams(n=96, s0=s0, sigma=sigma, initial=initial, seed=3)
+    ri, rd = _generators(p.seed)
+    pts, types, box = initial_state(p, ri)
+    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    for _ in range(50):  # past the initial transient
+        s, _ = step(s, p, rd)
+    kt = KineticTriangulation(box)
+    for _ in range(150):
+        _compare(kt, s.positions, box, types, s0, sigma)
+        s, _ = step(s, p, rd, kt)
+    c = kt.counters
+    assert c["flips"] > 0
+    assert c["full_rebuilds"] < 0.5 * c["steps"]  # the repair does the work on most steps
+
+
+def test_from_a_lattice_and_with_large_moves():
+    """A jittered BCC solid (near-degenerate) and moves of a quarter spacing: the engine falls
+    back to rebuilds where it must and stays exact."""
+    points, box = data.bcc(3)
+    rng = np.random.default_rng(0)
+    types = np.arange(len(points)) % 2
+    kt = KineticTriangulation(box)
+    x = points + rng.normal(scale=1e-3, size=points.shape)
+    for k in range(30):
+        _compare(kt, np.mod(x, box), box, types, s0=5.31, sigma=3.0)
+        x = x + rng.normal(scale=0.002 if k < 20 else 0.25, size=x.shape)
+
+
+def test_simulation_with_kinetic_engine_resumes_bit_for_bit(tmp_path):
+    from hitgeom.sim import Simulation
+
+    p = SimParams(n=48, s0=5.5, sigma=1.0, steps=30, log_every=10, trajectory_every=0, checkpoint_every=10,
+                  seed=4, kinetic=True)
+    Simulation(p, tmp_path / "a", progress=False).run()
+    sim = Simulation(p, tmp_path / "b", progress=False)
+    sim.run(until=20)
+    Simulation(None, tmp_path / "b", resume=True, progress=False).run()
+    a = np.load(tmp_path / "a" / "checkpoint.npz")["positions"]
+    b = np.load(tmp_path / "b" / "checkpoint.npz")["positions"]
+    np.testing.assert_array_equal(a, b)
+    # and the same physics as without it, to rounding over 30 steps
+    Simulation(p.replace(kinetic=False), tmp_path / "c", progress=False).run()
+    c = np.load(tmp_path / "c" / "checkpoint.npz")["positions"]
+    np.testing.assert_allclose(a, c, atol=1e-9)
