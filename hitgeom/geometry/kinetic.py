@@ -35,7 +35,24 @@ class KineticTriangulation:
     Attributes
     ----------
     counters : dict
-        ``steps``, ``flips`` (total), ``inserted_images``, ``full_rebuilds``, ``qhull_rebuilds``.
+        ``steps``, ``flips`` (total), ``inserted_images``, ``full_rebuilds`` (the first build
+        included), ``qhull_rebuilds``, ``halvings`` (moves split to save a sliver).
+    reasons : dict
+        Why repairs gave up: ``drift``, ``flips:1`` (inverted), ``flips:2`` (degenerate),
+        ``flips:3`` (stuck), ``check``, ``insert``, ``rounds``.
+    last_flips : int
+        Flips of the last call.
+
+    Examples
+    --------
+    >>> from hitgeom import data
+    >>> from hitgeom.geometry.kinetic import KineticTriangulation
+    >>> p, box = data.random_points(64, seed=0)
+    >>> kt = KineticTriangulation(box)
+    >>> t0 = kt.tessellate(p)
+    >>> t1 = kt.tessellate(p + 0.001)   # repaired, not rebuilt
+    >>> kt.counters["full_rebuilds"]
+    1
     """
 
     def __init__(self, box):

@@ -73,5 +73,4 @@ def test_log_columns(tmp_path):
     assert {"step", "energy", "mean_shape_index", "demixing", "msd", "retessellations",
             "wall_time_s"} <= set(log.columns)
     assert log["retessellations"].iloc[-1] == 10
-    assert (log["msd"].diff().dropna() >= 0).all() or True  # msd need not be monotonic
     assert log["msd"].iloc[0] == 0.0

@@ -1,0 +1,16 @@
+"""The examples in the public docstrings run and give what they show."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = ["hitgeom.geometry.tessellation", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run"]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    mod = importlib.import_module(name)
+    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0
+    assert result.failed == 0
