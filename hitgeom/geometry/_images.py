@@ -2,9 +2,47 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _shell_kernel(points, box, layers, lo, hi):
+    """Two passes over points x image shifts: count, then fill (originals first)."""
+    n = points.shape[0]
+    total = n
+    for rep in range(2):
+        if rep == 1:
+            P = np.empty((total, 3))
+            idx = np.empty(total, dtype=np.int64)
+            shifts = np.zeros((total, 3), dtype=np.int64)
+            for i in range(n):
+                P[i, 0] = points[i, 0]
+                P[i, 1] = points[i, 1]
+                P[i, 2] = points[i, 2]
+                idx[i] = i
+        m = n
+        for sx in range(-layers[0], layers[0] + 1):
+            for sy in range(-layers[1], layers[1] + 1):
+                for sz in range(-layers[2], layers[2] + 1):
+                    if sx == 0 and sy == 0 and sz == 0:
+                        continue
+                    for i in range(n):
+                        x = points[i, 0] + sx * box[0]
+                        y = points[i, 1] + sy * box[1]
+                        z = points[i, 2] + sz * box[2]
+                        if lo[0] <= x < hi[0] and lo[1] <= y < hi[1] and lo[2] <= z < hi[2]:
+                            if rep == 1:
+                                P[m, 0] = x
+                                P[m, 1] = y
+                                P[m, 2] = z
+                                idx[m] = i
+                                shifts[m, 0] = sx
+                                shifts[m, 1] = sy
+                                shifts[m, 2] = sz
+                            m += 1
+        total = m
+    return P, idx, shifts
 
 
 def image_shell(points: np.ndarray, box: np.ndarray, width: float):
@@ -31,34 +69,8 @@ def image_shell(points: np.ndarray, box: np.ndarray, width: float):
     lo, hi : (3,) float ndarrays
         The padded region ``[lo, hi)`` that holds exactly the points of ``P``.
     """
-    n = points.shape[0]
-    layers = np.ceil(width / box).astype(int)
+    layers = np.ceil(width / box).astype(np.int64)
     lo = -np.full(3, width)
     hi = box + width
-    blocks = [points]
-    idx_blocks = [np.arange(n, dtype=np.int64)]
-    shift_blocks = [np.zeros((n, 3), dtype=np.int64)]
-    # per axis and per shift value, which points have that image coordinate inside [lo, hi)
-    allowed = []
-    for d in range(3):
-        per = {}
-        for s in range(-layers[d], layers[d] + 1):
-            x = points[:, d] + s * box[d]
-            m = (x >= lo[d]) & (x < hi[d])
-            if m.any():
-                per[s] = m
-        allowed.append(per)
-    for sx, sy, sz in itertools.product(allowed[0], allowed[1], allowed[2]):
-        if sx == 0 and sy == 0 and sz == 0:
-            continue
-        sel = np.flatnonzero(allowed[0][sx] & allowed[1][sy] & allowed[2][sz])
-        if sel.size == 0:
-            continue
-        s = np.array([sx, sy, sz], dtype=np.int64)
-        blocks.append(points[sel] + box * s)
-        idx_blocks.append(sel.astype(np.int64))
-        shift_blocks.append(np.broadcast_to(s, (sel.size, 3)))
-    P = np.ascontiguousarray(np.concatenate(blocks))
-    idx = np.concatenate(idx_blocks)
-    shifts = np.ascontiguousarray(np.concatenate(shift_blocks))
+    P, idx, shifts = _shell_kernel(np.ascontiguousarray(points, dtype=np.float64), box, layers, lo, hi)
     return P, idx, shifts, lo, hi

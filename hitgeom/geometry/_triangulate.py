@@ -177,13 +177,20 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
         return None
     st = BWState(V=V, idx=idx, shifts=shifts, S=S, NB=NB, C=C, R2=R2, n_tets=n_tets, last=last,
                  lo=lo, hi=hi, width=width)
+    # the first check searches only the spheres that reach beyond the padding; once the left-out
+    # images are in, the full check searches every sphere around an original for any point of the
+    # periodic set, present or not, so the stars are Delaunay whatever the predicates did
     added: set[tuple[int, int, int, int]] = set()
+    full = False
     for _ in range(BW_MAX_ROUNDS):
-        n_bad, n_fatal, missing = check_state(st, points, box, False)
+        n_bad, n_fatal, missing = check_state(st, points, box, full)
         if n_fatal:
             return None
         if n_bad == 0:
-            break
+            if full:
+                return st
+            full = True
+            continue
         rows = [tuple(int(v) for v in row) for row in np.unique(missing, axis=0)]
         new = [row for row in rows if row not in added]
         if not new:
@@ -191,12 +198,8 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
         added.update(new)
         if not insert_images(st, points, box, new):
             return None
-    else:
-        return None
-    # the full check: no point of the periodic set, present or not, inside any circumsphere
-    # around an original, so the stars of the originals are Delaunay whatever the predicates did
-    n_bad, _, _ = check_state(st, points, box, True)
-    return None if n_bad else st
+        full = True
+    return None
 
 
 def triangulation_of(st: BWState) -> Triangulation:
