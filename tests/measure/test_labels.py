@@ -168,3 +168,33 @@ def test_zarr_volume_is_read_slab_by_slab(tmp_path):
     b = measure.from_labels(labels, spacing, types=types)
     np.testing.assert_allclose(a.cells["volume"], b.cells["volume"], rtol=1e-12)
     np.testing.assert_allclose(a.facets["area"], b.facets["area"], rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_heterotypic_contacts_of_a_simulated_flat_bilayer():
+    """The flat bilayer of the model under tension (N = 512, s0 = 5.5, sigma = 1, 400 steps),
+    rasterised at 12 voxels per cell length: heterotypic contact areas within 8 % (median),
+    isotropic and with z spacing 3x (measured 2.5 % and 6.4 %)."""
+    from hitgeom.sim import SimParams, State, step
+    from hitgeom.sim.dynamics import random_unit_vectors
+    from hitgeom.sim.initial import initial_state
+    from hitgeom.sim.run import _generators
+
+    p = SimParams(n=512, s0=5.5, sigma=1.0, initial="bilayer", seed=2)
+    ri, rd = _generators(p.seed)
+    pts, codes, box = initial_state(p, ri)
+    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), codes, box)
+    for _ in range(400):
+        s, _ = step(s, p, rd)
+    exact = tessellate(s.positions, box)
+    ref = defaultdict(float)
+    for (i, j), a in zip(exact.facet_pairs, exact.facet_areas):
+        ref[(i + 1, j + 1)] += a
+    for zf in (1.0, 3.0):
+        labels, spacing = data.rasterize(s.positions, box, voxels_per_l0=12, z_factor=zf)
+        t = measure.from_labels(labels, spacing, types={i + 1: "AB"[c] for i, c in enumerate(codes)})
+        ok = dict(zip(t.cells["label"], ~(t.cells["cut"] | t.cells["background"])))
+        rel = [abs(a / ref[(i, j)] - 1) for i, j, a in zip(t.facets["i"], t.facets["j"], t.facets["area"])
+               if ok[i] and ok[j] and codes[i - 1] != codes[j - 1] and ref.get((i, j), 0) > 0.05]
+        assert len(rel) > 40
+        assert np.median(rel) < 0.08
