@@ -69,3 +69,11 @@ def test_minimize_command(tmp_path, capsys):
     res = json.loads((out / "result.json").read_text())
     assert res["converged"] and res["max_force"] <= 1e-8
     assert (out / "minimized.npz").exists() and (out / "minimized.gsd").exists()
+
+
+def test_impossible_lattice_leaves_nothing(tmp_path, capsys):
+    cfg = _config(tmp_path, n=100, initial="bcc")
+    out = tmp_path / "run"
+    assert main(["simulate", str(cfg), "-o", str(out), "--no-progress"]) == 2
+    assert "2 m^3" in capsys.readouterr().err
+    assert not out.exists()

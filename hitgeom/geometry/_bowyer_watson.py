@@ -71,6 +71,27 @@ def _circumsphere(V, S, C, R2, t):
     return True
 
 
+@njit(cache=True, inline="always")
+def relink(NB, x, old, new):
+    """Make tetrahedron x (if any) point to ``new`` where it pointed to ``old``."""
+    if x >= 0:
+        for y in range(4):
+            if NB[x, y] == old:
+                NB[x, y] = new
+                return
+
+
+@njit(cache=True)
+def move_tet(S, NB, C, R2, src, dst):
+    """Move tetrahedron src into slot dst, relinking its neighbours."""
+    for x in range(4):
+        S[dst, x] = S[src, x]
+        NB[dst, x] = NB[src, x]
+        relink(NB, NB[src, x], src, dst)
+    C[dst, 0], C[dst, 1], C[dst, 2] = C[src, 0], C[src, 1], C[src, 2]
+    R2[dst] = R2[src]
+
+
 @njit(cache=True)
 def init(V, first, cap):
     """Start a triangulation: the super-tetrahedron on vertices ``first .. first + 3`` of ``V``
@@ -286,18 +307,7 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
             if d >= n_tets:
                 continue
             L = n_tets - 1
-            for x in range(4):
-                S[d, x] = S[L, x]
-                NB[d, x] = NB[L, x]
-                nb = NB[L, x]
-                if nb >= 0:
-                    for y in range(4):
-                        if NB[nb, y] == L:
-                            NB[nb, y] = d
-            C[d, 0] = C[L, 0]
-            C[d, 1] = C[L, 1]
-            C[d, 2] = C[L, 2]
-            R2[d] = R2[L]
+            move_tet(S, NB, C, R2, L, d)
             mark[d] = mark[L]
             S[L, 0] = -1
             n_tets -= 1

@@ -15,7 +15,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._bowyer_watson import _circumsphere, _flat_scale, _orient
+from ._bowyer_watson import _circumsphere, _orient
+from ._bowyer_watson import move_tet as _move_tet
+from ._bowyer_watson import relink as _relink
 
 OK = 0
 FAIL_INVERTED = 1
@@ -62,15 +64,6 @@ def _face_nb(S, NB, t, v):
     return -2
 
 
-@njit(cache=True, inline="always")
-def _relink(NB, x, old, new):
-    if x >= 0:
-        for y in range(4):
-            if NB[x, y] == old:
-                NB[x, y] = new
-                return
-
-
 @njit(cache=True)
 def _set_tet(V, S, NB, T, v0, v1, v2, v3, n0, n1, n2, n3):
     """Write tetrahedron T with vertices v and neighbours n (n_i opposite v_i), positively."""
@@ -79,17 +72,6 @@ def _set_tet(V, S, NB, T, v0, v1, v2, v3, n0, n1, n2, n3):
         n0, n1 = n1, n0
     S[T, 0], S[T, 1], S[T, 2], S[T, 3] = v0, v1, v2, v3
     NB[T, 0], NB[T, 1], NB[T, 2], NB[T, 3] = n0, n1, n2, n3
-
-
-@njit(cache=True)
-def _move_tet(S, NB, C, R2, src, dst):
-    """Move tetrahedron src into slot dst, relinking its neighbours."""
-    for x in range(4):
-        S[dst, x] = S[src, x]
-        NB[dst, x] = NB[src, x]
-        _relink(NB, NB[src, x], src, dst)
-    C[dst, 0], C[dst, 1], C[dst, 2] = C[src, 0], C[src, 1], C[src, 2]
-    R2[dst] = R2[src]
 
 
 @njit(cache=True)
@@ -148,17 +130,15 @@ def repair(V, S, NB, C, R2, n_tets, max_flips):
                 n_tets += 1
                 ids = (T0, T1, T2)
                 for i in range(3):
-                    fi, fj, fk = f[i], f[(i + 1) % 3], f[(i + 2) % 3]
-                    # tetra (a, b, fi, fj): opposite a -> n's face opposite fk; opposite b -> t's
-                    # face opposite fk; opposite fi -> the new tet with (a, b, fj, fk);
-                    # opposite fj -> the new tet with (a, b, fk, fi)
+                    fi, fj = f[i], f[(i + 1) % 3]
+                    # tetra (a, b, fi, fj), fk = f[i + 2]: opposite a -> n's face opposite fk;
+                    # opposite b -> t's face opposite fk; opposite fi -> the new tet with
+                    # (a, b, fj, fk); opposite fj -> the new tet with (a, b, fk, fi)
                     _set_tet(V, S, NB, ids[i], a, b, fi, fj, ext_a[(i + 2) % 3], ext_b[(i + 2) % 3],
                              ids[(i + 1) % 3], ids[(i + 2) % 3])
                 for i in range(3):
-                    old_b = t
-                    old_a = n
-                    _relink(NB, ext_b[(i + 2) % 3], old_b, ids[i])
-                    _relink(NB, ext_a[(i + 2) % 3], old_a, ids[i])
+                    _relink(NB, ext_b[(i + 2) % 3], t, ids[i])
+                    _relink(NB, ext_a[(i + 2) % 3], n, ids[i])
                 for i in range(3):
                     if not _circumsphere(V, S, C, R2, ids[i]):
                         return FAIL_DEGENERATE, n_tets, flips

@@ -340,15 +340,10 @@ def facet_rings(S, NB, N, idx, shifts):
             a, b = _is_canonical(u, v, N, idx, shifts)
             if a < 0:
                 continue
-            # the two other local positions of t
-            oth0 = -1
-            oth1 = -1
-            for k in range(4):
-                if k != pu and k != pv:
-                    if oth0 < 0:
-                        oth0 = k
-                    else:
-                        oth1 = k
+            # one of the two other local positions of t: where the walk starts
+            oth0 = 0
+            while oth0 == pu or oth0 == pv:
+                oth0 += 1
             cur = t
             back = S[t, oth0]
             start = nr

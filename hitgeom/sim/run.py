@@ -95,10 +95,11 @@ class Simulation:
                     f"{self.outdir} already holds a run; resume it (--resume) or choose another directory"
                 )
             self.params = params
-            self.outdir.mkdir(parents=True, exist_ok=True)
-            write_text_atomic(self.outdir / "params.toml", params.to_toml())
+            # the initial state first: a config it refuses leaves no directory behind
             rng_init, self.rng = _generators(params.seed)
             points, types, box = initial_state(params, rng_init)
+            self.outdir.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(self.outdir / "params.toml", params.to_toml())
             self.state = State(
                 positions=points, images=np.zeros((len(points), 3), dtype=np.int64),
                 polarity=random_unit_vectors(len(points), rng_init), types=types, box=box,

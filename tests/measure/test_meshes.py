@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hitgeom import data, measure
+from hitgeom import data
 from hitgeom.geometry import tessellate
 from hitgeom.measure.meshes import from_cell_meshes, from_surface_mesh
 
