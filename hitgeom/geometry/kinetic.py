@@ -23,6 +23,10 @@ from .tessellation import Tessellation
 DRIFT_LIMIT = 1.0
 #: a move that would invert a tetrahedron is halved at most this many times
 MAX_HALVINGS = 5
+#: after k repairs in a row failed, the next 2^(k-1) - 1 steps (at most this many) rebuild
+#: without trying: where repairs keep failing (slivers at a tense interface) the engine costs
+#: what a fresh build costs instead of a failed repair plus a fresh build
+MAX_BACKOFF = 31
 
 
 class KineticTriangulation:
@@ -39,7 +43,8 @@ class KineticTriangulation:
         included), ``qhull_rebuilds``, ``halvings`` (moves split to save a sliver).
     reasons : dict
         Why repairs gave up: ``drift``, ``flips:1`` (inverted), ``flips:2`` (degenerate),
-        ``flips:3`` (stuck), ``check``, ``insert``, ``rounds``.
+        ``flips:3`` (stuck), ``check``, ``insert``, ``rounds``. Steps rebuilt without a try
+        (back-off after repeated failures, see ``MAX_BACKOFF``) count as ``skipped``.
     last_flips : int
         Flips of the last call.
 
@@ -62,10 +67,15 @@ class KineticTriangulation:
                          "halvings": 0}
         self.reasons = {}
         self.last_flips = 0
+        self._streak = 0
+        self._skip = 0
 
     def reset(self) -> None:
-        """Forget the kept triangulation: the next call rebuilds it from scratch."""
+        """Forget the kept triangulation (and the back-off): the next call rebuilds it from
+        scratch, and what follows depends only on the points from here on."""
         self.state = None
+        self._streak = 0
+        self._skip = 0
 
     def _rebuild(self, points) -> Triangulation:
         self.counters["full_rebuilds"] += 1
@@ -143,8 +153,17 @@ class KineticTriangulation:
         """The Delaunay triangulation of the periodic set of ``points`` (wrapped or not)."""
         self.counters["steps"] += 1
         self.last_flips = 0
-        if self.state is None or len(points) != len(self.X) or not self._advance(points):
+        if self.state is not None and self._skip > 0:
+            self._skip -= 1
+            self._why("skipped")
             return self._rebuild(wrap(as_points(points), self.box))
+        if self.state is None or len(points) != len(self.X):
+            return self._rebuild(wrap(as_points(points), self.box))
+        if not self._advance(points):
+            self._streak += 1
+            self._skip = min(2 ** (self._streak - 1) - 1, MAX_BACKOFF)
+            return self._rebuild(wrap(as_points(points), self.box))
+        self._streak = 0
         return triangulation_of(self.state)
 
     def tessellate(self, points, *, gradients: bool = False) -> Tessellation:

@@ -72,3 +72,30 @@ def test_simulation_with_kinetic_engine_resumes_bit_for_bit(tmp_path):
     Simulation(p.replace(kinetic=False), tmp_path / "c", progress=False).run()
     c = np.load(tmp_path / "c" / "checkpoint.npz")["positions"]
     np.testing.assert_allclose(a, c, atol=1e-9)
+
+
+def test_repeated_failures_back_off_to_fresh_builds_and_stay_exact():
+    """Moves past the drift limit fail every repair: after k failures in a row the engine
+    rebuilds 2^(k-1) - 1 steps without trying (counted as skipped), the geometry stays that of
+    a fresh build, and reset() clears the back-off."""
+    from hitgeom.geometry import kinetic
+
+    p, box = data.random_points(64, seed=5)
+    types = np.arange(64) % 2
+    kt = KineticTriangulation(box)
+    rng = np.random.default_rng(0)
+    kt.tessellate(p)
+    for _ in range(12):
+        p = p + rng.normal(scale=0.6, size=p.shape)  # beyond DRIFT_LIMIT spacings in a few steps
+        _compare(kt, p, box, types)
+    tried = kt.reasons.get("drift", 0)
+    assert kt.reasons.get("skipped", 0) > 0
+    assert tried + kt.reasons["skipped"] == 12  # every step rebuilt; most without a try
+    assert tried < 12
+    assert kt.counters["full_rebuilds"] == 13
+    kt.reset()
+    assert kt._skip == 0 and kt._streak == 0
+    kt.tessellate(p)
+    _compare(kt, p + 1e-4, box, types)  # a small move is repaired again at once
+    assert kt.reasons.get("skipped") == 12 - tried
+    assert kinetic.MAX_BACKOFF >= 1

@@ -1,0 +1,117 @@
+"""One calibration run: a bilayer simulation measured on well-separated steady-state snapshots.
+
+The run lives in ``TABLE_DIR/work/RUN_ID/`` (a :class:`~hitgeom.sim.Simulation` directory plus
+``snapshots.json``, the snapshots measured so far) while it runs, and ends as one file,
+``TABLE_DIR/runs/RUN_ID.json`` (the run's provenance and one row per snapshot), written
+atomically. A run killed at any moment resumes from its last checkpoint without recomputing a
+measured snapshot; a finished run is never recomputed.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .._atomic import write_text_atomic
+from .campaign import RunSpec
+from .provenance import provenance
+
+#: scalar signatures stored for every snapshot (the keys of :func:`hitgeom.measure.summary`)
+SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "mean_theta_deg", "elongation", "registry",
+              "delta_z", "facet_fraction_below_min", "facet_mean_observable_area_l0", "facet_bimodality",
+              "demixing")
+
+
+def measure_state(positions, types, box) -> dict:
+    """The scalar signatures of an exact periodic tissue (no bootstrap), plus its counts."""
+    from .. import measure
+    from ..geometry import tessellate
+
+    tess = tessellate(positions, box)
+    tissue = measure.Tissue.from_tessellation(tess, types)
+    summ = measure.summary(tissue, n_boot=0)
+    row = {k: summ[k]["value"] for k in SIGNATURES}
+    meta = summ["_meta"]
+    row.update({"n_cells": meta["n_cells"], "n_interface_cells": meta["n_interface_cells"],
+                "n_bulk_cells": meta["n_bulk_cells"], "n_heterotypic_facets": summ["facet_fraction_below_min"]["n"],
+                "mean_shape_index": float(np.mean(tess.shape_indices))})
+    return row
+
+
+def result_path(outdir, spec: RunSpec) -> Path:
+    return Path(outdir) / "runs" / f"{spec.run_id}.json"
+
+
+def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_thread: bool = True) -> dict:
+    """Simulate and measure one run of a campaign; returns its result (also written to
+    ``outdir/runs/RUN_ID.json``). Resumes a run interrupted earlier; returns the stored result
+    of a finished one without recomputing it.
+
+    Parameters
+    ----------
+    spec : RunSpec
+    outdir : path
+        The table directory.
+    keep_work : bool
+        Keep the simulation directory (log, final checkpoint) after the run; by default only
+        the final state is kept, as ``work/RUN_ID/final.npz``.
+    single_thread : bool
+        Limit numba to one thread (one run per core is how a sweep uses a machine).
+    """
+    from ..sim import Simulation
+
+    outdir = Path(outdir)
+    done = result_path(outdir, spec)
+    if done.exists():
+        return json.loads(done.read_text())
+    if single_thread:
+        try:
+            import numba
+
+            numba.set_num_threads(1)
+        except Exception:  # pragma: no cover - numba without threading layer
+            pass
+    work = outdir / "work" / spec.run_id
+    part = work / "snapshots.json"
+    sim_dir = work / "sim"
+    if (sim_dir / "checkpoint.npz").exists():
+        sim = Simulation(spec.params, sim_dir, resume=True, progress=False)
+    else:
+        sim = Simulation(spec.params, sim_dir, progress=False)
+    rows = json.loads(part.read_text()) if part.exists() else []
+    measured = {r["step"] for r in rows}
+    for k, target in enumerate(spec.snapshot_steps):
+        if target in measured:
+            continue
+        state = sim.run(until=target)
+        if state.step != target:  # pragma: no cover - run() always reaches a reachable target
+            raise RuntimeError(f"{spec.run_id}: simulation stopped at step {state.step}, not {target}")
+        row = {"snapshot": k, "step": target, "time": target * spec.params.dt,
+               **measure_state(state.positions, state.types, state.box)}
+        rows.append(row)
+        write_text_atomic(part, json.dumps(rows))
+    state = sim.state
+    log = sim.log()
+    result = {
+        "run_id": spec.run_id, "s0": spec.s0, "sigma": spec.sigma, "replicate": spec.replicate,
+        "seed": spec.params.seed, "n": spec.params.n, "steps": spec.params.steps,
+        "equilibrate_steps": spec.equilibrate_steps, "snapshot_every": spec.snapshot_every,
+        "params": spec.params.to_dict(), "wall_time_s": float(sim.counters["wall_time_s"]),
+        "full_rebuilds": int(sim.counters.get("full_rebuilds", 0)),
+        "final_energy_per_cell": float(log["energy_per_cell"].iloc[-1]) if len(log) else float("nan"),
+        "host": platform.node(), "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "provenance": provenance(), "snapshots": sorted(rows, key=lambda r: r["step"]),
+    }
+    np.savez_compressed(work / "final.npz", positions=state.positions, types=state.types, box=state.box,
+                        step=state.step)
+    done.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(done, json.dumps(result, indent=1))
+    if not keep_work:
+        shutil.rmtree(sim_dir, ignore_errors=True)
+        part.unlink(missing_ok=True)
+    return result

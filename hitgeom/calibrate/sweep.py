@@ -1,0 +1,112 @@
+"""Run a campaign on Dask: a local cluster by default, or any existing Dask scheduler.
+
+Each run is one Dask task (:func:`~hitgeom.calibrate.runner.run_calibration`) that stores its
+own result the moment it finishes, so the sweep's state is the table directory itself: a
+killed or interrupted sweep restarted with the same command submits only the runs without a
+result and continues the unfinished ones from their checkpoints.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from .._atomic import write_text_atomic
+from .campaign import Campaign
+from .runner import result_path, run_calibration
+from .table import CalibrationTable
+
+
+def _client(scheduler, n_workers):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        return Client(scheduler), None
+    n = n_workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def pending_runs(campaign: Campaign, outdir) -> list:
+    """The runs of ``campaign`` that have no stored result in ``outdir`` yet."""
+    return [spec for spec in campaign.runs() if not result_path(outdir, spec).exists()]
+
+
+def _check_campaign(campaign: Campaign, outdir: Path) -> None:
+    """A table directory belongs to one campaign protocol: refuse to mix in another."""
+    stored = outdir / "campaign.json"
+    mine = campaign.to_dict()
+    if stored.exists():
+        old = json.loads(stored.read_text())
+        same = {k: old.get(k) == mine[k] for k in ("protocol", "simulation")}
+        if not all(same.values()):
+            what = ", ".join(k for k, v in same.items() if not v)
+            raise ValueError(f"{outdir} holds runs of a campaign with another [{what}]; use a new output "
+                             "directory (only the grid and replicates may change between resumes)")
+    outdir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(stored, json.dumps(mine, indent=2))
+
+
+def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_workers: int | None = None,
+              progress: bool = True, keep_work: bool = False) -> CalibrationTable:
+    """Run every pending run of ``campaign`` and write the calibration table to ``outdir``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    outdir : path
+        Table directory; rerunning with the same directory resumes.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (e.g. ``tcp://host:8786``, one started by
+        dask-jobqueue on a SLURM cluster). Default: a local cluster with one single-threaded
+        worker process per core.
+    n_workers : int, optional
+        Workers of the local cluster (default: the number of cores).
+    progress : bool
+        Progress bar of runs done, with ETA (tqdm, stderr).
+
+    Returns
+    -------
+    CalibrationTable
+        The table of every finished run of the campaign (also written to ``outdir``).
+    """
+    outdir = Path(outdir)
+    _check_campaign(campaign, outdir)
+    todo = pending_runs(campaign, outdir)
+    if todo:
+        from dask.distributed import as_completed
+
+        client, cluster = _client(scheduler, n_workers)
+        bar = None
+        try:
+            if progress:
+                from tqdm.auto import tqdm
+
+                total = len(campaign.runs())
+                bar = tqdm(total=total, initial=total - len(todo), unit="run", desc="calibrate", dynamic_ncols=True)
+            futures = [client.submit(run_calibration, spec, str(outdir), keep_work=keep_work,
+                                     key=f"hitgeom-{campaign.name}-{spec.run_id}", pure=False) for spec in todo]
+            for fut in as_completed(futures):
+                fut.result()  # a failed run raises here; the others keep their stored results
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return write_table(campaign, outdir)
+
+
+def write_table(campaign: Campaign, outdir) -> CalibrationTable:
+    """(Re)build the tables of ``outdir`` from the stored results of the campaign's runs."""
+    results = []
+    for spec in campaign.runs():
+        f = result_path(outdir, spec)
+        if f.exists():
+            results.append(json.loads(f.read_text()))
+    table = CalibrationTable.from_results(results, campaign)
+    table.save(outdir)
+    return table

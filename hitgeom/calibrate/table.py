@@ -1,0 +1,185 @@
+"""The calibration table: tidy snapshot rows, one row per run, and the per-grid-point aggregate.
+
+On disk (``TABLE_DIR/``)::
+
+    calibration.json   format, hitgeom version and commit, the campaign, the signatures
+    snapshots.csv      one row per run and snapshot (tidy): grid point, seed, step, signatures
+    runs.csv           one row per run: seed, N, steps, wall time, provenance, parameters
+    aggregate.csv      one row per (s0, sigma): for each signature its mean, snapshot spread
+                       (std), standard error of the mean (sem) and drift z-score; counts
+    runs/RUN_ID.json   the raw result of each finished run (the sweep's durable record)
+    work/              runs in progress (not part of the table)
+
+Parquet copies of the three tables are written too when pyarrow is installed.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._atomic import atomic_path, write_text_atomic
+from .runner import SIGNATURES
+
+#: version of the on-disk layout; a table of another format is refused
+TABLE_FORMAT = 1
+GRID = ["s0", "sigma"]
+
+
+def _snapshot_rows(result: dict) -> list[dict]:
+    keys = ("run_id", "s0", "sigma", "replicate", "seed", "n")
+    return [{**{k: result[k] for k in keys}, **row} for row in result["snapshots"]]
+
+
+def _run_row(result: dict) -> dict:
+    prov = result["provenance"]
+    return {"run_id": result["run_id"], "s0": result["s0"], "sigma": result["sigma"],
+            "replicate": result["replicate"], "seed": result["seed"], "n": result["n"],
+            "steps": result["steps"], "equilibrate_steps": result["equilibrate_steps"],
+            "snapshot_every": result["snapshot_every"], "n_snapshots": len(result["snapshots"]),
+            "wall_time_s": result["wall_time_s"], "full_rebuilds": result["full_rebuilds"],
+            "final_energy_per_cell": result["final_energy_per_cell"], "host": result["host"],
+            "finished": result["finished"], "hitgeom": prov["hitgeom"], "git_commit": prov["git_commit"],
+            "params": json.dumps(result["params"], sort_keys=True)}
+
+
+def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
+    """Mean, spread, standard error and drift of every signature per (s0, sigma).
+
+    ``std`` is the spread of single snapshots (the sampling scatter of a tissue with about
+    ``n_interface_cells`` interface cells); ``sem`` the standard error of ``mean``, from the
+    scatter of run means when there are at least two runs (the larger of that and the
+    snapshot-based value); ``drift`` the z-score of (second half - first half of each run's
+    snapshots): |drift| > 3 says the runs were not yet stationary.
+    """
+    rows = []
+    for (s0, sigma), g in snapshots.groupby(GRID, sort=True):
+        row = {"s0": s0, "sigma": sigma, "n_runs": g["run_id"].nunique(), "n_snapshots": len(g),
+               "n_interface_cells": float(g["n_interface_cells"].mean())}
+        half = g.groupby("run_id")["snapshot"].transform(lambda s: s > s.median())
+        for k in signatures:
+            v = g[k].to_numpy(float)
+            ok = np.isfinite(v)
+            mean = float(np.mean(v[ok])) if ok.any() else np.nan
+            std = float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan
+            sem = std / np.sqrt(ok.sum()) if ok.sum() > 1 else np.nan
+            run_means = g.loc[ok].groupby("run_id")[k].mean()
+            if len(run_means) > 1:
+                sem = max(sem, float(run_means.std(ddof=1) / np.sqrt(len(run_means))))
+            late, early = v[ok & half.to_numpy()], v[ok & ~half.to_numpy()]
+            if len(late) > 1 and len(early) > 1:
+                se = np.sqrt(np.var(late, ddof=1) / len(late) + np.var(early, ddof=1) / len(early))
+                drift = float((late.mean() - early.mean()) / se) if se > 0 else 0.0
+            else:
+                drift = np.nan
+            row.update({f"{k}_mean": mean, f"{k}_std": std, f"{k}_sem": sem, f"{k}_drift": drift})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@dataclass
+class CalibrationTable:
+    """Signatures of simulated bilayer steady states on an (s0, sigma) grid.
+
+    Attributes
+    ----------
+    snapshots : DataFrame
+        One row per run and snapshot.
+    runs : DataFrame
+        One row per run (provenance).
+    aggregate : DataFrame
+        One row per grid point (see :func:`aggregate`).
+    meta : dict
+        Format, versions, the campaign, the signatures.
+    """
+
+    snapshots: pd.DataFrame
+    runs: pd.DataFrame
+    aggregate: pd.DataFrame
+    meta: dict
+
+    @property
+    def s0_grid(self) -> np.ndarray:
+        return np.sort(self.aggregate["s0"].unique())
+
+    @property
+    def sigma_grid(self) -> np.ndarray:
+        return np.sort(self.aggregate["sigma"].unique())
+
+    @classmethod
+    def from_results(cls, results: list[dict], campaign=None) -> "CalibrationTable":
+        """The table of a list of run results (as :func:`run_calibration` returns them)."""
+        from .provenance import provenance
+
+        if not results:
+            raise ValueError("no finished runs: the calibration table would be empty")
+        results = sorted(results, key=lambda r: (r["s0"], r["sigma"], r["replicate"]))
+        snaps = pd.DataFrame([row for r in results for row in _snapshot_rows(r)])
+        runs = pd.DataFrame([_run_row(r) for r in results])
+        meta = {"format": TABLE_FORMAT, "kind": "hitgeom calibration table", "created_with": provenance(),
+                "campaign": campaign.to_dict() if campaign is not None else None,
+                "signatures": list(SIGNATURES), "n_runs": len(runs),
+                "cpu_hours": float(runs["wall_time_s"].sum() / 3600.0),
+                "commits": sorted(runs["git_commit"].unique().tolist())}
+        return cls(snapshots=snaps, runs=runs, aggregate=aggregate(snaps), meta=meta)
+
+    def save(self, outdir) -> None:
+        """Write the three tables and ``calibration.json`` (each atomically)."""
+        outdir = Path(outdir)
+        outdir.mkdir(parents=True, exist_ok=True)
+        try:
+            import pyarrow  # noqa: F401
+            parquet = True
+        except ImportError:
+            parquet = False
+        for name in ("snapshots", "runs", "aggregate"):
+            df = getattr(self, name)
+            with atomic_path(outdir / f"{name}.csv") as tmp:
+                df.to_csv(tmp, index=False, float_format="%.10g")
+            if parquet:
+                with atomic_path(outdir / f"{name}.parquet") as tmp:
+                    df.to_parquet(tmp, index=False)
+        write_text_atomic(outdir / "calibration.json", json.dumps(self.meta, indent=2))
+
+    @classmethod
+    def load(cls, path, *, require=()) -> "CalibrationTable":
+        """Read a table directory; refuses another format or one missing ``require``d signatures.
+
+        Raises
+        ------
+        ValueError
+            With a one-line message saying what is wrong and how to fix it.
+        """
+        path = Path(path)
+        meta_file = path / "calibration.json"
+        if not meta_file.exists():
+            raise ValueError(f"{path} is not a calibration table (no calibration.json); make one with "
+                             "`hitgeom calibrate CAMPAIGN.toml -o DIR`")
+        try:
+            meta = json.loads(meta_file.read_text())
+        except json.JSONDecodeError:
+            raise ValueError(f"{meta_file} is not valid JSON: regenerate the table") from None
+        if meta.get("format") != TABLE_FORMAT:
+            raise ValueError(f"{path}: calibration table format {meta.get('format')!r}, this hitgeom reads "
+                             f"format {TABLE_FORMAT}; regenerate it with `hitgeom calibrate` of this version")
+        tables = {}
+        for name in ("snapshots", "runs", "aggregate"):
+            f = path / f"{name}.csv"
+            if not f.exists():
+                raise ValueError(f"{path}: {name}.csv is missing; regenerate the table")
+            tables[name] = pd.read_csv(f)
+        missing = [k for k in require if f"{k}_mean" not in tables["aggregate"].columns
+                   or k not in tables["snapshots"].columns]
+        if missing:
+            raise ValueError(f"{path}: the calibration table lacks the signature(s) {', '.join(missing)}; "
+                             "regenerate it with this version of hitgeom")
+        return cls(meta=meta, **tables)
+
+
+def default_table_path() -> Path:
+    """The calibration table shipped with hitgeom."""
+    return Path(__file__).resolve().parent.parent / "data" / "calibration"
