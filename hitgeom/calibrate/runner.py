@@ -59,7 +59,8 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
         The table directory.
     keep_work : bool
         Keep the simulation directory (log, final checkpoint) after the run; by default only
-        the final state is kept, as ``work/RUN_ID/final.npz``.
+        the measured states are kept, as ``work/RUN_ID/snapshot_K.npz`` (positions, types, box,
+        step: what :mod:`hitgeom.estimate` validation and ``hitgeom rasterize`` read).
     single_thread : bool
         Limit numba to one thread (one run per core is how a sweep uses a machine).
     """
@@ -93,6 +94,8 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
             raise RuntimeError(f"{spec.run_id}: simulation stopped at step {state.step}, not {target}")
         row = {"snapshot": k, "step": target, "time": target * spec.params.dt,
                **measure_state(state.positions, state.types, state.box)}
+        np.savez_compressed(work / f"snapshot_{k}.npz", positions=state.positions, types=state.types,
+                            box=state.box, step=state.step)
         rows.append(row)
         write_text_atomic(part, json.dumps(rows))
     state = sim.state
@@ -107,8 +110,6 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
         "host": platform.node(), "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "provenance": provenance(), "snapshots": sorted(rows, key=lambda r: r["step"]),
     }
-    np.savez_compressed(work / "final.npz", positions=state.positions, types=state.types, box=state.box,
-                        step=state.step)
     done.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(done, json.dumps(result, indent=1))
     if not keep_work:

@@ -1,0 +1,107 @@
+"""The tissue inputs shared by ``hitgeom measure`` and ``hitgeom estimate``: a label volume, a
+surface mesh, a folder of cell meshes, or an exact simulated tessellation (a run directory, an
+``.npz`` with positions / types / box, or the last frame of a ``.gsd`` trajectory)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+MESH_SUFFIXES = (".vtk", ".vtu", ".vtp")
+CELL_MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
+LABEL_SUFFIXES = (".tif", ".tiff", ".h5", ".hdf5", ".zarr", ".npy", ".npz")
+
+
+def add_input_arguments(parser, *, types_required: bool = False) -> None:
+    parser.add_argument("stack", help="label volume (z, y, x): .tif .tiff .h5 .hdf5 .zarr .npy .npz; "
+                                      "a surface mesh .vtk .vtu .vtp; a folder of LABEL.ply/.obj/.stl; or a "
+                                      "simulated tissue: a run directory, .npz with positions/types/box, .gsd")
+    parser.add_argument("--types", required=types_required,
+                        help="cell types: a CSV with columns label,type, or a type image of the same shape "
+                             "(not needed for a simulated tissue)")
+    parser.add_argument("--spacing", type=float, nargs=3, metavar=("DZ", "DY", "DX"),
+                        help="voxel size in micrometres (read from the file when it records it)")
+    parser.add_argument("--dataset", help="name of the label array inside an HDF5 / zarr / npz file")
+    parser.add_argument("--interface", nargs=2, metavar=("A", "B"),
+                        help="the two types of the interface (needed when there are more than two)")
+    parser.add_argument("--background", type=int, default=0, help="background label (default 0)")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def _simulated(stack: Path):
+    """(positions, types, box) of a simulated tissue, or None when ``stack`` is not one."""
+    if stack.is_dir() and (stack / "checkpoint.npz").exists():
+        stack = stack / "checkpoint.npz"
+    if stack.suffix.lower() == ".npz" and stack.exists():
+        with np.load(stack, allow_pickle=False) as d:
+            if {"positions", "types", "box"} <= set(d.files):
+                return d["positions"], d["types"], d["box"]
+        return None
+    if stack.suffix.lower() == ".gsd":
+        import gsd.hoomd
+
+        with gsd.hoomd.open(str(stack), "r") as traj:
+            if len(traj) == 0:
+                raise ValueError(f"{stack} holds no frames")
+            f = traj[-1]
+            box = np.asarray(f.configuration.box[:3], float)
+            return np.mod(np.asarray(f.particles.position, float) + box / 2, box), f.particles.typeid.astype(int), box
+    return None
+
+
+def load_tissue(args):
+    """(tissue, spacing or None, source kind) from the parsed input arguments."""
+    from .. import measure
+
+    stack = Path(args.stack)
+    if not stack.exists():
+        raise FileNotFoundError(f"no such file or directory: {stack}")
+    interface = tuple(args.interface) if args.interface else None
+    sim = _simulated(stack)
+    if sim is not None:
+        from ..geometry import tessellate
+
+        points, types, box = sim
+        return measure.Tissue.from_tessellation(tessellate(points, box), types), None, "tessellation"
+    if args.types is None:
+        raise ValueError("give the cell types with --types TYPES.csv (columns label,type) or a type image")
+    if stack.suffix.lower() in MESH_SUFFIXES or (stack.is_dir() and stack.suffix.lower() != ".zarr"):
+        return _mesh_tissue(stack, args.types, interface, args.background), None, "mesh"
+    tissue, spacing = _label_tissue(args, args.types, interface)
+    return tissue, spacing, "labels"
+
+
+def _label_tissue(args, types, interface):
+    from .. import measure
+    from ..measure.io import read_labels
+
+    labels, spacing = read_labels(args.stack, dataset=args.dataset)
+    if args.spacing is not None:
+        spacing = np.array(args.spacing)
+    elif spacing is None:
+        raise ValueError(
+            f"{args.stack} does not record its voxel spacing: give it with --spacing DZ DY DX "
+            "(micrometres, z first)"
+        )
+    if Path(types).suffix.lower() in LABEL_SUFFIXES:
+        types, _ = read_labels(types)
+    tissue = measure.from_labels(labels, spacing, types=types, background=args.background,
+                                 interface_types=interface, progress=not args.no_progress)
+    return tissue, spacing
+
+
+def _mesh_tissue(stack: Path, types, interface, background):
+    from .. import measure
+
+    if stack.is_dir():
+        files = {}
+        for f in sorted(stack.iterdir()):
+            if f.suffix.lower() in CELL_MESH_SUFFIXES:
+                if not f.stem.isdigit():
+                    raise ValueError(f"{f.name}: per-cell mesh files must be named by their label, e.g. 12.ply")
+                files[int(f.stem)] = f
+        if not files:
+            raise ValueError(f"{stack} holds no per-cell meshes ({', '.join(CELL_MESH_SUFFIXES)})")
+        return measure.from_cell_meshes(files, types=types, interface_types=interface)
+    return measure.from_surface_mesh(stack, types=types, background=background, interface_types=interface)

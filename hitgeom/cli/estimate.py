@@ -1,0 +1,90 @@
+"""``hitgeom estimate STACK --types TYPES.csv -o OUT/``: the tension of a tissue with its interval."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ._inputs import add_input_arguments, load_tissue
+
+NAME = "estimate"
+HELP = ("Estimate the heterotypic interfacial tension sigma (and s0) of a segmented stack, mesh or simulated "
+        "tissue by inverting the calibration curves; writes estimate.json and estimate.png.")
+
+#: the bundled example stack (a simulated bilayer at sigma = 0.8, s0 = 5.55; recipe in sim/example/)
+EXAMPLE = ("example_stack.ome.tif", "example_types.csv")
+
+
+def add_arguments(parser) -> None:
+    add_input_arguments(parser)
+    for a in parser._actions:
+        if a.dest == "stack":
+            a.nargs = "?"
+    parser.add_argument("--example", action="store_true",
+                        help="run on the bundled example stack (a simulated bilayer at a known sigma)")
+    parser.add_argument("--s0", type=float, help="preferred shape index, if known (default: estimated)")
+    parser.add_argument("--calibration", help="calibration table directory (default: the one shipped with hitgeom)")
+    parser.add_argument("--signatures", nargs="+", metavar="NAME", help="signatures to combine (default: all eight)")
+    parser.add_argument("--n-boot", type=int, default=1000, help="bootstrap resamples (default 1000)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true", help="print estimate.json to stdout instead of the table")
+    parser.add_argument("--no-figure", action="store_true", help="skip estimate.png")
+    parser.add_argument("-o", "--output", help="output directory (default: estimate-STACKNAME/)")
+
+
+def run(args) -> int:
+    from .. import data
+    from .._atomic import atomic_path, write_text_atomic
+    from ..estimate import estimate
+    from ..measure.bootstrap import ESTIMATE_SIGNATURES
+    from ..estimate.systematics import label_systematics
+
+    if args.example:
+        if args.stack:
+            raise ValueError("give either a STACK or --example, not both")
+        args.stack = str(data.path(EXAMPLE[0]))
+        args.types = str(data.path(EXAMPLE[1]))
+    elif not args.stack:
+        raise ValueError("give a STACK to estimate (or --example for the bundled one)")
+    if args.n_boot < 100:
+        raise ValueError(f"--n-boot {args.n_boot} is too few for a covariance: use at least 100")
+    tissue, spacing, kind = load_tissue(args)
+    names = tuple(args.signatures) if args.signatures else ESTIMATE_SIGNATURES
+    systematics = label_systematics(spacing) if kind == "labels" else None
+    result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
+                      seed=args.seed, systematics=systematics)
+    record = result.to_dict()
+    record["input"] = {"stack": str(args.stack), "kind": kind, "types": args.types,
+                       "spacing_zyx": None if spacing is None else [float(v) for v in spacing],
+                       "cells": int(len(tissue.cells)), "systematics": systematics}
+    out = Path(args.output) if args.output else Path(f"estimate-{Path(args.stack).name.split('.')[0]}")
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "estimate.json", json.dumps(record, indent=2, default=float))
+    with atomic_path(out / "signatures.csv") as tmp:
+        result.per_signature.to_csv(tmp, index=False)
+    if not args.no_figure:
+        with atomic_path(out / "estimate.png") as tmp:
+            result.figure(Path(str(tmp) + ".png"), title=Path(args.stack).name)
+            Path(str(tmp) + ".png").replace(tmp)
+    if args.json:
+        print(json.dumps(record, indent=2, default=float))
+        return 0
+    s, s0 = result.sigma, result.s0
+    print(f"hitgeom estimate: {args.stack}  ({kind}, {result.n_interface_cells} interface cells)")
+    print(f"  {result.statement}")
+    print(f"  sigma: MAP {s['map']:.3g}, median {s['median']:.3g}, 68 % [{s['ci68'][0]:.3g}, {s['ci68'][1]:.3g}], "
+          f"95 % [{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]")
+    if s0["given"]:
+        print(f"  s0: {s0['map']:.3f} (given)")
+    else:
+        print(f"  s0: MAP {s0['map']:.3f}, 68 % [{s0['ci68'][0]:.3f}, {s0['ci68'][1]:.3f}] (from the data)")
+    c = result.consistency
+    print(f"  consistency of the signatures: chi2 = {c['chi2']:.1f} for {c['dof']} dof (p = {c['p_value']:.2g})")
+    tab = result.table()
+    with_cols = tab[["estimate", "sigma_median", "ci68_low", "ci68_high"]]
+    print("  " + with_cols.to_string(index=False, float_format=lambda v: f"{v:.3g}").replace("\n", "\n  "))
+    for w in result.warnings:
+        print(f"  warning: {w}", file=sys.stderr)
+    print(f"  wrote {out / 'estimate.json'}" + ("" if args.no_figure else f" and {out / 'estimate.png'}"))
+    return 0

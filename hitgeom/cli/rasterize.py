@@ -1,0 +1,63 @@
+"""``hitgeom rasterize TISSUE -o STACK.ome.tif``: a simulated tissue as a segmented label stack."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+NAME = "rasterize"
+HELP = ("Rasterise a simulated tissue (run directory, .npz or .gsd) into a label OME-TIFF with its "
+        "voxel spacing and a types CSV: the synthetic segmentation the label path is validated on.")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
+    parser.add_argument("-o", "--output", required=True, help="label stack to write (.tif / .ome.tif)")
+    parser.add_argument("--types-out", help="types CSV to write (default: STACK_types.csv beside the stack)")
+    parser.add_argument("--voxels-per-l0", type=float, default=12.0, help="in-plane voxels per cell length (default 12)")
+    parser.add_argument("--z-factor", type=float, default=1.0, help="z spacing / in-plane spacing (default 1)")
+    parser.add_argument("--shift", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("FX", "FY", "FZ"),
+                        help="shift the periodic tissue by these fractions of the box first (e.g. 0 0 0.25 "
+                             "moves a bilayer's interfaces away from the stack's z faces)")
+
+
+def run(args) -> int:
+    import pandas as pd
+    import tifffile
+
+    from .. import data
+    from .._atomic import atomic_path
+    from ._inputs import _simulated
+
+    if not 2.0 <= args.voxels_per_l0 <= 64.0:
+        raise ValueError(f"--voxels-per-l0 {args.voxels_per_l0} is absurd: use 6-24 (12 is typical)")
+    if not 0.25 <= args.z_factor <= 8.0:
+        raise ValueError(f"--z-factor {args.z_factor} is absurd: use 1-4 (confocal stacks are ~2-3)")
+    src = Path(args.tissue)
+    if not src.exists():
+        raise FileNotFoundError(f"no such file or directory: {src}")
+    sim = _simulated(src)
+    if sim is None:
+        raise ValueError(f"{src} is not a simulated tissue (a run directory, an .npz with positions, types and "
+                         "box, or a .gsd trajectory)")
+    points, types, box = sim
+    points = np.mod(np.asarray(points, float) + np.asarray(args.shift) * box, box)
+    labels, spacing = data.rasterize(points, box, voxels_per_l0=args.voxels_per_l0, z_factor=args.z_factor)
+    dtype = np.uint16 if labels.max() < 65536 else np.uint32
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp:
+        tifffile.imwrite(tmp, labels.astype(dtype), ome=True, compression="zlib",
+                         metadata={"axes": "ZYX", "PhysicalSizeZ": float(spacing[0]),
+                                   "PhysicalSizeY": float(spacing[1]), "PhysicalSizeX": float(spacing[2]),
+                                   "PhysicalSizeZUnit": "µm", "PhysicalSizeYUnit": "µm", "PhysicalSizeXUnit": "µm"})
+    stem = out.name.split(".")[0]
+    tpath = Path(args.types_out) if args.types_out else out.with_name(f"{stem}_types.csv")
+    names = np.array(["A", "B"])[np.asarray(types, int)]
+    with atomic_path(tpath) as tmp:
+        pd.DataFrame({"label": np.arange(1, len(names) + 1), "type": names}).to_csv(tmp, index=False)
+    print(json.dumps({"stack": str(out), "types": str(tpath), "shape_zyx": list(labels.shape),
+                      "spacing_zyx_l0": [float(v) for v in spacing], "cells": int(len(names))}, indent=2))
+    return 0

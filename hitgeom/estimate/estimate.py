@@ -1,0 +1,187 @@
+"""``estimate(tissue)``: the heterotypic interfacial tension of a tissue, with its uncertainty."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.stats import chi2 as chi2_dist
+
+from ..calibrate.table import CalibrationTable, default_table_path
+from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
+from .model import CalibrationModel, from_u
+from .posterior import DETECTION_DCHI2, log_likelihood, summarize_1d
+from .result import EstimateResult
+
+#: fewer interface cells than this give no estimate (the bootstrap and the rescaled
+#: calibration spread are meaningless on a handful of cells)
+MIN_INTERFACE_CELLS = 20
+#: below this many interface cells the estimate carries a warning
+FEW_INTERFACE_CELLS = 60
+
+
+def load_calibration(calibration=None, names=ESTIMATE_SIGNATURES) -> CalibrationTable:
+    """The calibration table at ``calibration`` (a directory), the shipped one by default."""
+    if isinstance(calibration, CalibrationTable):
+        return calibration
+    path = default_table_path() if calibration is None else calibration
+    return CalibrationTable.load(path, require=names)
+
+
+def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ESTIMATE_SIGNATURES,
+             n_boot: int = 1000, seed: int = 0, systematics: dict | None = None) -> EstimateResult:
+    """Estimate sigma (and s0) of a tissue by inverting the calibration curves.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        From any source (:mod:`hitgeom.measure`); lengths are rescaled by its l0.
+    calibration : path or CalibrationTable, optional
+        Default: the table shipped with hitgeom.
+    s0 : float, optional
+        The preferred shape index if known; otherwise it is estimated from the data (the bulk
+        shape index constrains it).
+    signatures : sequence of str
+        Signatures combined (default ``ESTIMATE_SIGNATURES``).
+    n_boot : int
+        Bootstrap resamples for the sampling covariance.
+    seed : int
+    systematics : dict, optional
+        Extra systematic standard deviation per signature (same units as the signature), added
+        in quadrature; e.g. the voxelisation error of a label volume.
+
+    Returns
+    -------
+    EstimateResult
+        ``.sigma`` (map, median, ci68, ci95, below_detection, upper95), ``.s0``,
+        ``.per_signature``, ``.consistency``, ``.warnings``; ``.to_dict()`` for JSON.
+
+    Raises
+    ------
+    ValueError
+        A tissue with too few interface cells, a table that is incomplete or lacks a signature.
+    """
+    names = tuple(signatures)
+    values, boots, counts = signature_samples(tissue, names=names, n_boot=n_boot, seed=seed)
+    n_int = counts["n_interface_cells"]
+    if n_int < MIN_INTERFACE_CELLS:
+        raise ValueError(f"only {n_int} interface cells (heterotypic contacts of unflagged cells): at least "
+                         f"{MIN_INTERFACE_CELLS} are needed for an estimate; image a larger part of the interface")
+    missing = [k for k in names if not np.isfinite(values[k])]
+    warnings = []
+    if missing:
+        if "s_bulk" in missing and s0 is None:
+            warnings.append("no bulk cells: s0 is constrained only by the interface signatures")
+        warnings.append(f"not measurable on this tissue, left out: {', '.join(missing)}")
+        names = tuple(k for k in names if k not in missing)
+        values, boots = values[list(names)], boots[list(names)]
+    table = load_calibration(calibration, names)
+    model = CalibrationModel.from_table(table, names)
+    cov = np.cov(boots.to_numpy(float).T).reshape(len(names), len(names))
+    syst = None if systematics is None else [float(systematics.get(k, 0.0)) for k in names]
+    return infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
+                 counts=counts)
+
+
+def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systematics=None, warnings=None,
+          counts=None) -> EstimateResult:
+    """The posterior of (s0, sigma) for measured signature ``values`` with sampling covariance
+    ``cov`` on ``n_interface`` interface cells (the core of :func:`estimate`)."""
+    warnings = list(warnings or [])
+    names = model.names
+    if s0 is not None and not (model.s0[0] - 1e-9 <= s0 <= model.s0[-1] + 1e-9):
+        raise ValueError(f"s0 = {s0} lies outside the calibrated range {model.s0[0]:g}-{model.s0[-1]:g}")
+    logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0)
+    s0_axis = model.s0 if s0 is None else np.array([float(s0)])
+    # marginals (flat priors in s0 and u)
+    m = logl.max()
+    post = np.exp(logl - m)
+    lu = np.log(np.maximum(post.sum(axis=0), 1e-300))
+    sigma, p_u = summarize_1d(model.u, lu, from_u)
+    if s0 is None:
+        s0_res, p_s0 = summarize_1d(model.s0, np.log(np.maximum(post.sum(axis=1), 1e-300)), lambda x: x)
+        s0_res["given"] = False
+    else:
+        s0_res = {"map": float(s0), "median": float(s0), "ci68": [float(s0)] * 2, "ci95": [float(s0)] * 2,
+                  "given": True}
+        p_s0 = np.ones(1)
+    s0_res.pop("upper95", None)
+    # detection: is the best sigma = 0 fit acceptable?
+    d2 = float(2.0 * (m - logl[:, 0].max()))
+    below = d2 < DETECTION_DCHI2
+    sigma["below_detection"] = bool(below)
+    sigma["delta_chi2_sigma0"] = d2
+    # consistency of the signatures at the best point
+    i, j = np.unravel_index(np.argmax(logl), logl.shape)
+    dof = max(len(names) - (1 if s0 is not None else 2), 1)
+    chi2_min = float(chi2[i, j])
+    p_value = float(chi2_dist.sf(chi2_min, dof))
+    consistency = {"chi2": chi2_min, "dof": int(dof), "p_value": p_value, "consistent": bool(p_value >= 0.01)}
+    if p_value < 0.01:
+        warnings.append(f"the signatures disagree with each other at the best fit (chi2 = {chi2_min:.1f} for "
+                        f"{dof} dof, p = {p_value:.1e}): the tissue is unlike the calibrated model in some "
+                        "respect; compare the per-signature estimates")
+    # one signature at a time (with s_bulk for s0 when s0 is estimated)
+    rows = []
+    sd_all = np.sqrt(np.diag(cov))
+    at_map = model.at_s0(s0_axis[i])[0][0, j]
+    for k, name in enumerate(names):
+        row = {"signature": name, "value": float(values[k]), "sd": float(sd_all[k]),
+               "calibrated_at_map": float(at_map[k])}
+        if name == "s_bulk" and "s_bulk" in names and s0 is None:
+            row.update({"sigma_median": float("nan"), "sigma_ci68_low": float("nan"), "sigma_ci68_high": float("nan")})
+            rows.append(row)
+            continue
+        keep = [k] + ([names.index("s_bulk")] if (s0 is None and "s_bulk" in names and name != "s_bulk") else [])
+        sub = _submodel(model, keep)
+        sl, _ = log_likelihood(sub, values[keep], cov[np.ix_(keep, keep)], n_interface,
+                               systematics=None if systematics is None else np.asarray(systematics)[keep], s0=s0)
+        spost = np.exp(sl - sl.max()).sum(axis=0)
+        r1, _ = summarize_1d(model.u, np.log(np.maximum(spost, 1e-300)), from_u)
+        row.update({"sigma_median": r1["median"], "sigma_ci68_low": r1["ci68"][0], "sigma_ci68_high": r1["ci68"][1]})
+        rows.append(row)
+    per = pd.DataFrame(rows)
+    # outside the table?
+    if "s_bulk" in names and s0 is None:
+        k = names.index("s_bulk")
+        lo = float((model.mean[..., k] - 3 * model.std[..., k]).min())
+        hi = float((model.mean[..., k] + 3 * model.std[..., k]).max())
+        if not lo <= values[k] <= hi:
+            warnings.append(f"s_bulk = {values[k]:.3f} lies outside what any calibrated s0 gives "
+                            f"({lo:.3f}-{hi:.3f}): the tissue's bulk is unlike the model's; sigma and s0 are "
+                            "extrapolations")
+    edge = max(1, len(model.u) // 50)
+    if p_u[-edge:].sum() / max(p_u.sum(), 1e-300) > 0.05:
+        warnings.append(f"the posterior piles up at the table's largest tension (sigma = {model.sigma[-1]:g}): "
+                        "sigma may be larger than the table covers")
+    if s0 is None and len(model.s0) > 1:
+        e = max(1, len(model.s0) // 20)
+        frac_lo, frac_hi = p_s0[:e].sum() / p_s0.sum(), p_s0[-e:].sum() / p_s0.sum()
+        if max(frac_lo, frac_hi) > 0.2:
+            side = model.s0[0] if frac_lo > frac_hi else model.s0[-1]
+            warnings.append(f"the s0 posterior piles up at the table's edge (s0 = {side:g}): s0 may lie outside "
+                            "the calibrated range")
+    if n_interface < FEW_INTERFACE_CELLS:
+        warnings.append(f"only {n_interface} interface cells: the interval is wide and rests on a small sample")
+    meta = model.table.meta
+    planned = None
+    if meta.get("campaign"):
+        c = meta["campaign"]["campaign"]
+        planned = len(c["s0"]) * len(c["sigma"]) * c["replicates"]
+        if meta.get("n_runs", planned) < planned:
+            warnings.append(f"the calibration table is partial ({meta['n_runs']} of {planned} runs)")
+    return EstimateResult(
+        sigma=sigma, s0=s0_res, per_signature=per, consistency=consistency, warnings=warnings,
+        n_interface_cells=int(n_interface), counts=counts or {"n_interface_cells": int(n_interface)},
+        signatures=names, values=np.asarray(values, float), covariance=np.asarray(cov, float),
+        u=model.u, sigma_grid=model.sigma, s0_grid=s0_axis, log_posterior=logl - m, posterior_u=p_u,
+        calibration={"format": meta.get("format"), "created_with": meta.get("created_with"),
+                     "n_runs": meta.get("n_runs"), "planned_runs": planned,
+                     "s0_range": [float(model.s0[0]), float(model.s0[-1])],
+                     "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])]},
+        model=model)
+
+
+def _submodel(model: CalibrationModel, keep) -> CalibrationModel:
+    return CalibrationModel(names=tuple(model.names[k] for k in keep), s0=model.s0, u=model.u,
+                            mean=model.mean[..., keep], std=model.std[..., keep], sem=model.sem[..., keep],
+                            n_cal=model.n_cal, table=model.table)

@@ -1,0 +1,112 @@
+"""Calibration curves as smooth surfaces over (s0, log sigma).
+
+Each signature's grid-point mean, snapshot spread and standard error are interpolated with
+monotone cubic (PCHIP) interpolation, first along u = log10(sigma + SIGMA_FLOOR) and then along
+s0: smooth (C1), exact at the grid points and free of the overshoot a cubic spline shows
+between noisy points. Spreads are interpolated in log space. Nothing is extrapolated: the
+surfaces cover exactly the calibrated ranges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from ..calibrate.table import CalibrationTable
+
+#: sigma is interpolated in u = log10(sigma + SIGMA_FLOOR): log-like above ~0.05, finite at
+#: sigma = 0 (u = -2), where the tension is far below anything the signatures resolve
+SIGMA_FLOOR = 0.01
+
+
+def to_u(sigma):
+    return np.log10(np.asarray(sigma, float) + SIGMA_FLOOR)
+
+
+def from_u(u):
+    return np.maximum(10.0 ** np.asarray(u, float) - SIGMA_FLOOR, 0.0)
+
+
+def _interp2(s0, u, values, s0_new, u_new):
+    """PCHIP along u per s0 row, then along s0 (linear when only two rows, constant for one)."""
+    rows = PchipInterpolator(u, values, axis=1)(u_new) if len(u) > 1 else np.repeat(values, len(u_new), axis=1)
+    if len(s0) == 1:
+        return np.repeat(rows, len(s0_new), axis=0)
+    return PchipInterpolator(s0, rows, axis=0)(s0_new)
+
+
+@dataclass
+class CalibrationModel:
+    """Interpolated calibration surfaces of a set of signatures on a fine (s0, u) grid.
+
+    Attributes
+    ----------
+    names : tuple of str
+    s0, u : ndarray
+        Fine grid axes (u = log10(sigma + SIGMA_FLOOR)).
+    mean, std, sem : ndarray
+        (len(s0), len(u), K): signature mean, single-snapshot spread and standard error of
+        the mean.
+    n_cal : ndarray
+        (len(s0), len(u)): interface cells per calibration snapshot.
+    table : CalibrationTable
+    """
+
+    names: tuple
+    s0: np.ndarray
+    u: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    sem: np.ndarray
+    n_cal: np.ndarray
+    table: CalibrationTable
+
+    @property
+    def sigma(self) -> np.ndarray:
+        return from_u(self.u)
+
+    def at_s0(self, s0: float):
+        """(mean, std, sem, n_cal) at one s0, shaped like the full surfaces with one s0 row."""
+        if len(self.s0) == 1:
+            return self.mean, self.std, self.sem, self.n_cal
+
+        def at(a):
+            return PchipInterpolator(self.s0, a, axis=0)(np.atleast_1d(float(s0)))
+
+        return at(self.mean), at(self.std), at(self.sem), at(self.n_cal)
+
+    @classmethod
+    def from_table(cls, table: CalibrationTable, names, *, n_s0: int = 41, n_u: int = 241) -> "CalibrationModel":
+        agg = table.aggregate
+        s0g, sg = table.s0_grid, table.sigma_grid
+        full = len(agg) == len(s0g) * len(sg)
+        if not full:
+            have = set(zip(agg["s0"], agg["sigma"]))
+            missing = [f"(s0={a:g}, sigma={b:g})" for a in s0g for b in sg if (a, b) not in have]
+            raise ValueError(f"the calibration table has no runs at {len(missing)} grid point(s), e.g. "
+                             f"{missing[0]}: finish the sweep (rerun `hitgeom calibrate`) before estimating")
+        agg = agg.sort_values(["s0", "sigma"])
+        ug = to_u(sg)
+        s0f = np.linspace(s0g[0], s0g[-1], n_s0) if len(s0g) > 1 else s0g.copy()
+        uf = np.linspace(ug[0], ug[-1], n_u)
+        shape = (len(s0g), len(sg))
+        out = {"mean": [], "std": [], "sem": []}
+        for k in names:
+            mean = agg[f"{k}_mean"].to_numpy(float).reshape(shape)
+            std = agg[f"{k}_std"].to_numpy(float).reshape(shape)
+            sem = agg[f"{k}_sem"].to_numpy(float).reshape(shape)
+            if not np.isfinite(mean).all():
+                raise ValueError(f"the calibration table has no value of {k} at some grid points; "
+                                 "leave that signature out (--signatures) or extend the table")
+            floor = 1e-6 * max(1.0, float(np.nanmax(np.abs(mean))))
+            std = np.where(np.isfinite(std) & (std > floor), std, np.nanmax(std) if np.isfinite(std).any() else floor)
+            sem = np.where(np.isfinite(sem) & (sem > 0), sem, std)
+            out["mean"].append(_interp2(s0g, ug, mean, s0f, uf))
+            out["std"].append(np.exp(_interp2(s0g, ug, np.log(std), s0f, uf)))
+            out["sem"].append(np.exp(_interp2(s0g, ug, np.log(sem), s0f, uf)))
+        ncal = agg["n_interface_cells"].to_numpy(float).reshape(shape)
+        return cls(names=tuple(names), s0=s0f, u=uf, mean=np.stack(out["mean"], axis=-1),
+                   std=np.stack(out["std"], axis=-1), sem=np.stack(out["sem"], axis=-1),
+                   n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table)

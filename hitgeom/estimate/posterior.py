@@ -1,0 +1,74 @@
+"""The likelihood of measured signatures over (s0, sigma) and what is read off the posterior.
+
+For signatures m (K) measured on a tissue with n interface cells, at every point theta of the
+fine (s0, u) grid of a :class:`~.model.CalibrationModel`:
+
+    r = m - mean(theta)
+    var_k = max(bootstrap var_k, std_k(theta)^2 n_cal(theta) / n) + sem_k(theta)^2 + syst_k^2
+    Sigma = D R D,  D = diag(sqrt(var)),  R = (1 - SHRINK) R_boot + SHRINK I
+    log L = -1/2 r^T Sigma^-1 r - 1/2 log det Sigma
+
+The sampling variance is the larger of the tissue's own bootstrap and the calibration's
+snapshot scatter rescaled to the number of interface cells measured (the bootstrap treats
+cells as independent and can underestimate it; the rescaled scatter includes the correlations
+of neighbouring cells in the model); the calibration mean's own error and any systematic error
+of the measurement (e.g. voxelisation) add to it. The correlation between signatures is that
+of the bootstrap, shrunk towards independence. The prior is flat in s0 and in u over the
+calibrated ranges.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: shrinkage of the bootstrap correlation matrix towards the identity
+SHRINK = 0.2
+#: Delta(-2 log L) of the best sigma = 0 fit below which the data are consistent with no tension
+#: (95 %, one parameter)
+DETECTION_DCHI2 = 3.841
+
+
+def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None):
+    """log L on the model's grid: (len(s0 grid), len(u)) or, with ``s0`` given, (1, len(u))."""
+    values = np.asarray(values, float)
+    K = len(values)
+    boot_var = np.diag(boot_cov).copy()
+    sd = np.sqrt(np.where(boot_var > 0, boot_var, 1.0))
+    R = boot_cov / np.outer(sd, sd)
+    R = np.where(np.isfinite(R), R, 0.0)
+    np.fill_diagonal(R, 1.0)
+    R = (1.0 - SHRINK) * R + SHRINK * np.eye(K)
+    mean, std, sem, ncal = (model.mean, model.std, model.sem, model.n_cal) if s0 is None else model.at_s0(s0)
+    syst = np.zeros(K) if systematics is None else np.asarray(systematics, float)
+    var = np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2
+    D = np.sqrt(var)
+    cov = D[..., :, None] * R * D[..., None, :]
+    r = values - mean
+    sol = np.linalg.solve(cov, r[..., None])[..., 0]
+    chi2 = np.einsum("...k,...k->...", r, sol)
+    _, logdet = np.linalg.slogdet(cov)
+    return -0.5 * chi2 - 0.5 * logdet, chi2
+
+
+def _trapezoid(y, x):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def quantiles(x, density, qs):
+    """Quantiles of a 1D density tabulated on increasing x (piecewise linear CDF)."""
+    d = np.maximum(np.asarray(density, float), 0.0)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(x))])
+    if cdf[-1] <= 0:
+        return np.full(len(qs), np.nan)
+    cdf /= cdf[-1]
+    return np.interp(qs, cdf, x)
+
+
+def summarize_1d(u, logpost_u, transform):
+    """MAP, median and 68 / 95 % equal-tailed intervals of a 1D posterior given on u."""
+    p = np.exp(logpost_u - logpost_u.max())
+    q = quantiles(u, p, [0.5, 0.16, 0.84, 0.025, 0.975, 0.95])
+    return {"map": float(transform(u[np.argmax(p)])), "median": float(transform(q[0])),
+            "ci68": [float(transform(q[1])), float(transform(q[2]))],
+            "ci95": [float(transform(q[3])), float(transform(q[4]))],
+            "upper95": float(transform(q[5]))}, p / max(_trapezoid(p, u), 1e-300)

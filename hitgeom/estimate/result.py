@@ -1,0 +1,132 @@
+"""What an estimate returns: numbers, a JSON record, a short table and a figure."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .model import SIGMA_FLOOR
+
+
+@dataclass
+class EstimateResult:
+    """The posterior of sigma (and s0) for one tissue.
+
+    Attributes
+    ----------
+    sigma : dict
+        ``map`` (mode of the marginal posterior in u = log10(sigma + 0.01)), ``median``, ``ci68``
+        and ``ci95`` (equal-tailed), ``upper95`` (one-sided 95 % bound), ``below_detection``
+        (True when sigma = 0 fits as well as the best fit: Delta chi2 < 3.84) and
+        ``delta_chi2_sigma0``.
+    s0 : dict
+        ``map``, ``median``, ``ci68``, ``ci95``, ``given``.
+    per_signature : DataFrame
+        Each signature's value, sampling sd, calibrated value at the best fit and its own sigma
+        estimate (median, 68 % interval).
+    consistency : dict
+        chi2 of the best fit, its degrees of freedom, p-value, ``consistent`` (p >= 0.01).
+    warnings : list of str
+    """
+
+    sigma: dict
+    s0: dict
+    per_signature: pd.DataFrame
+    consistency: dict
+    warnings: list
+    n_interface_cells: int
+    counts: dict
+    signatures: tuple
+    values: np.ndarray
+    covariance: np.ndarray
+    u: np.ndarray
+    sigma_grid: np.ndarray
+    s0_grid: np.ndarray
+    log_posterior: np.ndarray
+    posterior_u: np.ndarray
+    calibration: dict
+    model: object = field(repr=False, default=None)
+
+    @property
+    def statement(self) -> str:
+        """One sentence a biologist can quote."""
+        s = self.sigma
+        if s["below_detection"]:
+            return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension)"
+        return (f"sigma = {s['median']:.3g} (68 %: {s['ci68'][0]:.3g}-{s['ci68'][1]:.3g}; "
+                f"95 %: {s['ci95'][0]:.3g}-{s['ci95'][1]:.3g}) in units of the model's energy per l0^2")
+
+    def to_dict(self) -> dict:
+        """JSON-ready record (``estimate.json``); ``sigma.map``, ``sigma.ci68``, ``sigma.ci95`` and
+        ``s0.map`` are the stable entry points."""
+        per = {r["signature"]: {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+                                for k, v in r.items() if k != "signature"}
+               for r in self.per_signature.to_dict("records")}
+        return {"statement": self.statement, "sigma": self.sigma, "s0": self.s0,
+                "units": {"sigma": "model energy per l0^2 (k_v = 1, unit mean cell volume)", "s0": "dimensionless",
+                          "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
+                "n_interface_cells": self.n_interface_cells, "counts": self.counts,
+                "signatures": per, "consistency": self.consistency, "warnings": self.warnings,
+                "calibration": self.calibration}
+
+    def table(self) -> pd.DataFrame:
+        """A short table: the joint estimate and each signature's own."""
+        s = self.sigma
+        rows = [{"estimate": "all signatures", "sigma_median": s["median"], "ci68_low": s["ci68"][0],
+                 "ci68_high": s["ci68"][1], "ci95_low": s["ci95"][0], "ci95_high": s["ci95"][1]}]
+        for r in self.per_signature.itertuples():
+            if np.isfinite(r.sigma_median):
+                rows.append({"estimate": r.signature, "sigma_median": r.sigma_median,
+                             "ci68_low": r.sigma_ci68_low, "ci68_high": r.sigma_ci68_high,
+                             "ci95_low": np.nan, "ci95_high": np.nan})
+        return pd.DataFrame(rows)
+
+    def figure(self, path=None, *, title: str | None = None):
+        """Each signature's calibration curve at the estimated s0 with the measured band, and the
+        posterior of sigma; saved to ``path`` when given. Returns the matplotlib figure."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        m = self.model
+        names = list(self.signatures)
+        ncols = 3
+        nrows = int(np.ceil((len(names) + 1) / ncols))
+        fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.2 * nrows), squeeze=False)
+        x = self.sigma_grid + SIGMA_FLOOR
+        mean, std, _, ncal = m.at_s0(self.s0["map"])
+        band = std[0] * np.sqrt(ncal[0][:, None] / self.n_interface_cells)
+        lo, hi = self.sigma["ci68"]
+        for k, name in enumerate(names):
+            ax = axes.flat[k]
+            ax.plot(x, mean[0, :, k], color="C0", label=f"calibration, s0 = {self.s0['map']:.2f}")
+            ax.fill_between(x, mean[0, :, k] - band[:, k], mean[0, :, k] + band[:, k], color="C0", alpha=0.25)
+            v, sd = self.values[k], np.sqrt(self.covariance[k, k])
+            ax.axhspan(v - sd, v + sd, color="C3", alpha=0.25)
+            ax.axhline(v, color="C3", lw=1, label="measured")
+            ax.axvspan(lo + SIGMA_FLOOR, hi + SIGMA_FLOOR, color="0.5", alpha=0.15)
+            ax.set_xscale("log")
+            ax.set_title(name, fontsize=9)
+            ax.set_xlabel(f"sigma + {SIGMA_FLOOR}")
+        axes.flat[0].legend(fontsize=7)
+        ax = axes.flat[len(names)]
+        ax.plot(x, self.posterior_u, color="k")
+        ax.axvspan(lo + SIGMA_FLOOR, hi + SIGMA_FLOOR, color="0.5", alpha=0.3, label="68 %")
+        ax.set_xscale("log")
+        ax.set_xlabel(f"sigma + {SIGMA_FLOOR}")
+        ax.set_ylabel("posterior density in log10")
+        ax.set_title(self.statement if len(self.statement) < 60 else "posterior of sigma", fontsize=9)
+        ax.legend(fontsize=7)
+        for a in list(axes.flat)[len(names) + 1:]:
+            a.axis("off")
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+        return fig
