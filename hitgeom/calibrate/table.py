@@ -166,12 +166,22 @@ class CalibrationTable:
         if meta.get("format") != TABLE_FORMAT:
             raise ValueError(f"{path}: calibration table format {meta.get('format')!r}, this hitgeom reads "
                              f"format {TABLE_FORMAT}; regenerate it with `hitgeom calibrate` of this version")
+        made = (meta.get("created_with") or {}).get("hitgeom", "unknown")
+        from .._version import __version__
+
+        if made.split(".")[:2] != __version__.split(".")[:2]:
+            raise ValueError(f"{path}: calibration table made by hitgeom {made}, this is hitgeom {__version__}; "
+                             "regenerate it with `hitgeom calibrate` of this version")
         tables = {}
         for name in ("snapshots", "runs", "aggregate"):
             f = path / f"{name}.csv"
             if not f.exists():
                 raise ValueError(f"{path}: {name}.csv is missing; regenerate the table")
-            tables[name] = pd.read_csv(f)
+            df = pd.read_csv(f)
+            for col in GRID:
+                if col in df.columns:
+                    df[col] = df[col].astype(float)
+            tables[name] = df
         missing = [k for k in require if f"{k}_mean" not in tables["aggregate"].columns
                    or k not in tables["snapshots"].columns]
         if missing:

@@ -14,6 +14,11 @@ _FILES = Path(__file__).parent / "files"
 BUNDLED = {
     "plantseg_sample_ovule.h5": "segmented Arabidopsis ovule, 32x128x128 labels, 50 cells, "
     "spacing (0.235, 0.15, 0.15) um (PlantSeg, MIT)",
+    "example_stack.ome.tif": "simulated bilayer (N = 512, sigma = 0.8, s0 = 5.55) rasterised at 12 voxels per l0, "
+    "z spacing 2x, 48x96x96 uint16 labels (hitgeom; recipe in sim/example/)",
+    "example_types.csv": "label,type of example_stack.ome.tif (A below, B above the interfaces)",
+    "label_systematics.json": "voxelisation error of each signature on the label path "
+    "(benchmarks/label_systematics.py)",
 }
 
 

@@ -1,0 +1,106 @@
+"""Calibration runs and sweeps: measured snapshots, bit-for-bit resume, no recomputation,
+tidy tables with provenance."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hitgeom.calibrate import CalibrationTable, Campaign, calibrate, measure_state, pending_runs, run_calibration
+from hitgeom.calibrate.table import TABLE_FORMAT
+from hitgeom.geometry import tessellate
+from hitgeom.measure import Tissue, summary
+from hitgeom.sim import Simulation
+
+TINY = {"campaign": {"name": "tiny", "seed": 3, "replicates": 2, "s0": [5.5, 5.7], "sigma": [0.0, 1.0]},
+        "protocol": {"equilibrate_steps": 20, "snapshots": 3, "snapshot_every": 10},
+        "simulation": {"n": 48, "kinetic": True}}
+
+
+def test_measure_state_is_the_summary_of_the_exact_tissue():
+    from hitgeom.sim.initial import initial_state
+    from hitgeom.sim import SimParams
+    from hitgeom.sim.run import _generators
+
+    p = SimParams(n=64, sigma=1.0)
+    pts, types, box = initial_state(p, _generators(1)[0])
+    row = measure_state(pts, types, box)
+    ref = summary(Tissue.from_tessellation(tessellate(pts, box), types), n_boot=0)
+    for k in ("s_boundary", "nematic_order", "registry", "delta_z", "facet_fraction_below_min"):
+        assert row[k] == pytest.approx(ref[k]["value"], rel=1e-12)
+    assert row["n_interface_cells"] == ref["_meta"]["n_interface_cells"] > 0
+
+
+def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
+    spec = Campaign.from_dict(TINY).runs()[1]
+    whole = run_calibration(spec, tmp_path / "a")
+    # the same run killed after its first snapshot and a partial step: resume from the checkpoint
+    part = tmp_path / "b"
+    work = part / "work" / spec.run_id
+    sim = Simulation(spec.params, work / "sim", progress=False)
+    sim.run(until=spec.snapshot_steps[0])
+    row = {"snapshot": 0, "step": spec.snapshot_steps[0], "time": spec.snapshot_steps[0] * spec.params.dt,
+           **measure_state(sim.state.positions, sim.state.types, sim.state.box)}
+    (work / "snapshots.json").write_text(json.dumps([row]))
+    # killed after the next checkpoint, before its snapshot was measured
+    sim.run(until=spec.snapshot_steps[1])
+    resumed = run_calibration(spec, part)
+    assert [r["step"] for r in resumed["snapshots"]] == spec.snapshot_steps
+    for a, b in zip(whole["snapshots"], resumed["snapshots"]):
+        assert json.dumps(a) == json.dumps(b)  # bit for bit (NaN included)
+    # a finished run is returned, not recomputed
+    stamp = (part / "runs" / f"{spec.run_id}.json").stat().st_mtime_ns
+    assert json.dumps(run_calibration(spec, part)) == json.dumps(resumed)
+    assert (part / "runs" / f"{spec.run_id}.json").stat().st_mtime_ns == stamp
+    assert not (work / "sim").exists() and (work / "snapshot_2.npz").exists()
+
+
+def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_path):
+    camp = Campaign.from_dict(TINY)
+    out = tmp_path / "table"
+    table = calibrate(camp, out, n_workers=2, progress=False)
+    assert pending_runs(camp, out) == []
+    assert len(table.snapshots) == 8 * 3 and len(table.runs) == 8 and len(table.aggregate) == 4
+    agg = table.aggregate.set_index(["s0", "sigma"])
+    assert (agg["n_runs"] == 2).all() and (agg["n_snapshots"] == 6).all()
+    # the aggregate is the mean and spread of the snapshot rows
+    g = table.snapshots[(table.snapshots.s0 == 5.5) & (table.snapshots.sigma == 1.0)]["registry"]
+    assert agg.loc[(5.5, 1.0), "registry_mean"] == pytest.approx(g.mean())
+    assert agg.loc[(5.5, 1.0), "registry_std"] == pytest.approx(g.std(ddof=1))
+    assert agg.loc[(5.5, 1.0), "registry_sem"] >= g.std(ddof=1) / np.sqrt(len(g)) - 1e-15
+    # provenance
+    assert table.meta["format"] == TABLE_FORMAT and table.meta["campaign"]["campaign"]["name"] == "tiny"
+    assert {"hitgeom", "git_commit", "seed", "steps", "n", "wall_time_s", "params"} <= set(table.runs.columns)
+    assert json.loads(table.runs["params"][0])["n"] == 48
+    # lose one result: only that run is computed again
+    gone = out / "runs" / f"{camp.runs()[5].run_id}.json"
+    gone.unlink()
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
+    again = calibrate(camp, out, n_workers=1, progress=False)
+    assert gone.exists()
+    assert all(p.stat().st_mtime_ns == stamps[p.name] for p in (out / "runs").iterdir() if p.name in stamps)
+    pd.testing.assert_frame_equal(again.snapshots, table.snapshots)
+    loaded = CalibrationTable.load(out, require=["registry"])
+    pd.testing.assert_frame_equal(loaded.aggregate, table.aggregate, check_exact=False, rtol=1e-9, check_dtype=False)
+    # another protocol may not be mixed into the same directory
+    other = Campaign.from_dict({**TINY, "protocol": {**TINY["protocol"], "snapshots": 4}})
+    with pytest.raises(ValueError, match="another \\[protocol\\]"):
+        calibrate(other, out, progress=False)
+
+
+def test_tables_of_another_format_or_without_a_signature_are_refused(tmp_path):
+    camp = Campaign.from_dict({**TINY, "campaign": {**TINY["campaign"], "replicates": 1, "sigma": [1.0]}})
+    out = tmp_path / "t"
+    calibrate(camp, out, n_workers=1, progress=False)
+    with pytest.raises(ValueError, match="lacks the signature"):
+        CalibrationTable.load(out, require=["no_such_signature"])
+    meta = json.loads((out / "calibration.json").read_text())
+    (out / "calibration.json").write_text(json.dumps({**meta, "format": 0}))
+    with pytest.raises(ValueError, match="format 0"):
+        CalibrationTable.load(out)
+    (out / "calibration.json").write_text(json.dumps({**meta, "created_with": {**meta["created_with"], "hitgeom": "0.0.9"}}))
+    with pytest.raises(ValueError, match="made by hitgeom 0.0.9"):
+        CalibrationTable.load(out)
+    with pytest.raises(ValueError, match="not a calibration table"):
+        CalibrationTable.load(tmp_path)

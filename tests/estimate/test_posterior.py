@@ -1,0 +1,104 @@
+"""The inversion recovers known tensions from a calibration made of known curves: intervals
+that cover the truth at their nominal rate, 'below detection' at sigma = 0, clear refusals."""
+
+import numpy as np
+import pytest
+
+from hitgeom.estimate import CalibrationModel, infer, to_u
+
+from . import synthetic as syn
+
+
+@pytest.fixture(scope="module")
+def model():
+    return CalibrationModel.from_table(syn.table(), syn.NAMES)
+
+
+def test_interpolated_surfaces_pass_through_the_grid_points_and_stay_smooth(model):
+    for i in (0, 20, 40):  # fine s0 rows on grid points 5.3, 5.5, 5.7
+        s0 = model.s0[i]
+        for sigma in syn.SIGMA:
+            j = np.argmin(np.abs(model.u - to_u(sigma)))
+            if abs(model.u[j] - to_u(sigma)) < 1e-9:
+                want = syn.curves(s0, sigma)
+                got = model.mean[i, j]
+                np.testing.assert_allclose(got, [want[k] for k in syn.NAMES], atol=1e-12)
+    # between grid points the interpolant follows the smooth truth closely
+    truth = syn.curves(model.s0[:, None], model.sigma[None, :])
+    err = np.abs(model.mean[..., 1] - truth["a"]).max()
+    assert err < 0.02  # 0.4 of the single-snapshot spread of "a"
+
+
+@pytest.mark.parametrize("s0,sigma", [(5.45, 0.05), (5.45, 0.5), (5.65, 1.5), (5.55, 3.0)])
+def test_intervals_cover_the_truth_at_their_nominal_rate(model, s0, sigma):
+    rng = np.random.default_rng(int(sigma * 1000 + s0 * 10))
+    inside95 = inside68 = s0_inside = 0
+    errs = []
+    trials = 120
+    for _ in range(trials):
+        m, cov = syn.draw(rng, s0, sigma, 250)
+        r = infer(model, m, cov, 250)
+        lo, hi = r.sigma["ci95"]
+        inside95 += lo <= sigma <= hi
+        inside68 += r.sigma["ci68"][0] <= sigma <= r.sigma["ci68"][1]
+        errs.append(abs(r.sigma["median"] - sigma) / sigma)
+        s0_inside += r.s0["ci95"][0] <= s0 <= r.s0["ci95"][1]
+    assert inside95 / trials >= 0.90
+    assert 0.55 <= inside68 / trials <= 0.85
+    assert s0_inside / trials >= 0.88
+    if sigma >= 0.3:
+        assert np.median(errs) < 0.3
+
+
+def test_no_tension_is_reported_below_detection_and_a_large_one_is_not(model):
+    rng = np.random.default_rng(11)
+    below = [infer(model, *syn.draw(rng, 5.5, 0.0, 250), 250).sigma["below_detection"] for _ in range(40)]
+    assert np.mean(below) >= 0.9
+    r = infer(model, *syn.draw(rng, 5.5, 2.4, 250), 250)
+    assert not r.sigma["below_detection"]
+    assert "below detection" not in r.statement
+    r0 = infer(model, *syn.draw(np.random.default_rng(1), 5.5, 0.0, 250), 250)
+    if r0.sigma["below_detection"]:
+        assert r0.statement.startswith("below detection: sigma <")
+        assert r0.sigma["upper95"] < 0.6
+
+
+def test_s0_is_estimated_from_the_data_or_taken_as_given(model):
+    rng = np.random.default_rng(5)
+    m, cov = syn.draw(rng, 5.62, 1.0, 250)
+    free = infer(model, m, cov, 250)
+    assert free.s0["ci95"][0] <= 5.62 <= free.s0["ci95"][1] and not free.s0["given"]
+    fixed = infer(model, m, cov, 250, s0=5.62)
+    assert fixed.s0 == {"map": 5.62, "median": 5.62, "ci68": [5.62, 5.62], "ci95": [5.62, 5.62], "given": True}
+    assert fixed.sigma["ci95"][1] - fixed.sigma["ci95"][0] <= free.sigma["ci95"][1] - free.sigma["ci95"][0] + 1e-9
+    with pytest.raises(ValueError, match="outside the calibrated range"):
+        infer(model, m, cov, 250, s0=6.0)
+
+
+def test_fewer_cells_give_wider_intervals_and_warnings(model):
+    rng = np.random.default_rng(2)
+    m, cov = syn.draw(rng, 5.5, 0.6, 250)
+    wide = infer(model, m, cov * 5, 50)
+    tight = infer(model, m, cov, 250)
+    w = lambda r: np.log(r.sigma["ci95"][1] + 0.01) - np.log(r.sigma["ci95"][0] + 0.01)  # noqa: E731
+    assert w(wide) > w(tight)
+    assert any("only 50 interface cells" in x for x in wide.warnings)
+
+
+def test_inconsistent_signatures_and_an_alien_bulk_are_flagged(model):
+    m = np.array([5.5, 0.55, 0.1, 0.12])  # 'a' says high tension, 'b' and 'c' none
+    r = infer(model, m, np.diag([0.02, 0.01, 0.01, 0.002]) ** 2, 250)
+    assert not r.consistency["consistent"]
+    assert any("disagree" in x for x in r.warnings)
+    alien = np.array([6.3, 0.3, 0.3, 0.12])
+    r = infer(model, alien, np.diag([0.02, 0.05, 0.04, 0.01]) ** 2, 250)
+    assert any("s_bulk = 6.300 lies outside" in x for x in r.warnings)
+
+
+def test_the_record_has_the_stable_entry_points(model):
+    m, cov = syn.draw(np.random.default_rng(3), 5.5, 1.2, 250)
+    d = infer(model, m, cov, 250).to_dict()
+    assert isinstance(d["sigma"]["map"], float) and len(d["sigma"]["ci68"]) == 2 and len(d["sigma"]["ci95"]) == 2
+    assert isinstance(d["s0"]["map"], float)
+    assert set(d["signatures"]) == set(syn.NAMES)
+    assert d["sigma"]["ci95"][0] <= d["sigma"]["ci68"][0] <= d["sigma"]["median"] <= d["sigma"]["ci68"][1] <= d["sigma"]["ci95"][1]
