@@ -169,6 +169,9 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         planned = len(c["s0"]) * len(c["sigma"]) * c["replicates"]
         if meta.get("n_runs", planned) < planned:
             warnings.append(f"the calibration table is partial ({meta['n_runs']} of {planned} runs)")
+    if model.dropped_s0:
+        warnings.append(f"s0 rows {', '.join(f'{v:g}' for v in model.dropped_s0)} of the table are incomplete and "
+                        f"left out: s0 is estimated within {model.s0[0]:g}-{model.s0[-1]:g}")
     return EstimateResult(
         sigma=sigma, s0=s0_res, per_signature=per, consistency=consistency, warnings=warnings,
         n_interface_cells=int(n_interface), counts=counts or {"n_interface_cells": int(n_interface)},
@@ -184,4 +187,4 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
 def _submodel(model: CalibrationModel, keep) -> CalibrationModel:
     return CalibrationModel(names=tuple(model.names[k] for k in keep), s0=model.s0, u=model.u,
                             mean=model.mean[..., keep], std=model.std[..., keep], sem=model.sem[..., keep],
-                            n_cal=model.n_cal, table=model.table)
+                            n_cal=model.n_cal, table=model.table, dropped_s0=model.dropped_s0)

@@ -52,6 +52,8 @@ class CalibrationModel:
     n_cal : ndarray
         (len(s0), len(u)): interface cells per calibration snapshot.
     table : CalibrationTable
+    dropped_s0 : tuple
+        s0 rows of the table left out because some sigma has no run yet.
     """
 
     names: tuple
@@ -62,6 +64,7 @@ class CalibrationModel:
     sem: np.ndarray
     n_cal: np.ndarray
     table: CalibrationTable
+    dropped_s0: tuple = ()
 
     @property
     def sigma(self) -> np.ndarray:
@@ -80,13 +83,16 @@ class CalibrationModel:
     @classmethod
     def from_table(cls, table: CalibrationTable, names, *, n_s0: int = 41, n_u: int = 241) -> "CalibrationModel":
         agg = table.aggregate
-        s0g, sg = table.s0_grid, table.sigma_grid
-        full = len(agg) == len(s0g) * len(sg)
-        if not full:
-            have = set(zip(agg["s0"], agg["sigma"]))
-            missing = [f"(s0={a:g}, sigma={b:g})" for a in s0g for b in sg if (a, b) not in have]
-            raise ValueError(f"the calibration table has no runs at {len(missing)} grid point(s), e.g. "
-                             f"{missing[0]}: finish the sweep (rerun `hitgeom calibrate`) before estimating")
+        sg = table.sigma_grid
+        # only s0 rows with every sigma: a partial sweep (replicates last, s0 rows in order) still
+        # gives a usable, narrower table
+        per_row = agg.groupby("s0")["sigma"].nunique()
+        s0g = np.sort(per_row.index[per_row == len(sg)].to_numpy(float))
+        dropped = sorted(set(table.s0_grid) - set(s0g))
+        if len(s0g) == 0:
+            raise ValueError("the calibration table has no s0 row with runs at every sigma: finish the sweep "
+                             "(rerun `hitgeom calibrate`) before estimating")
+        agg = agg[agg["s0"].isin(s0g)]
         agg = agg.sort_values(["s0", "sigma"])
         ug = to_u(sg)
         s0f = np.linspace(s0g[0], s0g[-1], n_s0) if len(s0g) > 1 else s0g.copy()
@@ -109,4 +115,4 @@ class CalibrationModel:
         ncal = agg["n_interface_cells"].to_numpy(float).reshape(shape)
         return cls(names=tuple(names), s0=s0f, u=uf, mean=np.stack(out["mean"], axis=-1),
                    std=np.stack(out["std"], axis=-1), sem=np.stack(out["sem"], axis=-1),
-                   n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table)
+                   n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table, dropped_s0=tuple(dropped))

@@ -102,3 +102,18 @@ def test_the_record_has_the_stable_entry_points(model):
     assert isinstance(d["s0"]["map"], float)
     assert set(d["signatures"]) == set(syn.NAMES)
     assert d["sigma"]["ci95"][0] <= d["sigma"]["ci68"][0] <= d["sigma"]["median"] <= d["sigma"]["ci68"][1] <= d["sigma"]["ci95"][1]
+
+
+def test_a_partial_table_uses_its_complete_s0_rows_and_says_so():
+    t = syn.table()
+    t.aggregate = t.aggregate[~((t.aggregate.s0 == 5.7) & (t.aggregate.sigma > 1.0))]
+    m = CalibrationModel.from_table(t, syn.NAMES)
+    assert m.dropped_s0 == (5.7,) and m.s0[-1] == pytest.approx(5.6)
+    r = infer(m, *syn.draw(np.random.default_rng(0), 5.5, 0.6, 250), 250)
+    assert any("s0 rows 5.7" in w for w in r.warnings)
+    # no complete row: 5.3 lacks sigma = 0, every other row lacks sigma = 0.3
+    a = syn.table()
+    g = a.aggregate
+    a.aggregate = g[~((g.s0 == 5.3) & (g.sigma == 0.0)) & ~((g.s0 != 5.3) & (g.sigma == 0.3))]
+    with pytest.raises(ValueError, match="no s0 row with runs at every sigma"):
+        CalibrationModel.from_table(a, syn.NAMES)
