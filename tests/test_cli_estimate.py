@@ -106,3 +106,14 @@ def test_a_table_of_another_format_or_too_few_interface_cells_exit_2(table, tmp_
     np.savez(tmp_path / "small.npz", positions=pts, types=types, box=box)
     assert main(["estimate", str(tmp_path / "small.npz"), "--calibration", str(table), "-o", str(tmp_path / "e")]) == 2
     assert "interface cells" in capsys.readouterr().err
+
+
+def test_export_a_snapshot_for_paraview(table, tmp_path, capsys):
+    import meshio
+
+    snap = table / "work" / "s0-5.500_sigma-0.3000_r0" / "snapshot_0.npz"
+    assert main(["export", str(snap), "-o", str(tmp_path / "cells.vtu")]) == 0
+    m = meshio.read(tmp_path / "cells.vtu")
+    assert {"cell", "type", "volume", "shape_index"} <= set(m.cell_data)
+    assert main(["export", str(tmp_path / "cells.vtu"), "-o", str(tmp_path / "x.vtu")]) == 2
+    assert "not a simulated tissue" in capsys.readouterr().err

@@ -1,0 +1,34 @@
+"""``hitgeom export TISSUE -o cells.vtu``: a simulated tissue's tessellation for ParaView."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+NAME = "export"
+HELP = ("Write the Voronoi tessellation of a simulated tissue (run directory, .npz or .gsd) as a VTU "
+        "file of cell polygons with type, volume and shape index, for ParaView.")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
+    parser.add_argument("-o", "--output", required=True, help="VTU file to write")
+
+
+def run(args) -> int:
+    from ..geometry import tessellate
+    from ..geometry.export import to_vtk
+    from ._inputs import _simulated
+
+    src = Path(args.tissue)
+    if not src.exists():
+        raise FileNotFoundError(f"no such file or directory: {src}")
+    sim = _simulated(src)
+    if sim is None:
+        raise ValueError(f"{src} is not a simulated tissue (a run directory, an .npz with positions, types and "
+                         "box, or a .gsd trajectory)")
+    points, types, box = sim
+    tess = tessellate(points, box)
+    out = to_vtk(tess, args.output, cell_data={"type": types})
+    print(json.dumps({"vtu": str(out), "cells": tess.n_cells, "facets": int((~tess.facet_zero_area).sum())}, indent=2))
+    return 0
