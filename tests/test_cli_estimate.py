@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 
-from hitgeom.calibrate import Campaign, calibrate
 from hitgeom.cli import main
 
 CAMPAIGN = """

@@ -22,12 +22,12 @@ A campaign file is TOML::
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from .._toml import read_toml
 from ..sim.params import SimParams
 
 #: SimParams fields a campaign sets per run; the [simulation] table may not set them
@@ -111,15 +111,7 @@ class Campaign:
 
     @classmethod
     def from_toml(cls, path) -> "Campaign":
-        path = Path(path)
-        try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise FileNotFoundError(f"no such campaign file: {path}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path} is not valid TOML: {exc}") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_toml(path, "campaign"), source=str(path))
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "campaign") -> "Campaign":

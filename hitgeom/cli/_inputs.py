@@ -50,6 +50,18 @@ def _simulated(stack: Path):
     return None
 
 
+def load_simulated(path):
+    """(positions, types, box) of a simulated tissue at ``path``, or a one-line error."""
+    src = Path(path)
+    if not src.exists():
+        raise FileNotFoundError(f"no such file or directory: {src}")
+    sim = _simulated(src)
+    if sim is None:
+        raise ValueError(f"{src} is not a simulated tissue (a run directory, an .npz with positions, types and "
+                         "box, or a .gsd trajectory)")
+    return sim
+
+
 def load_tissue(args):
     """(tissue, spacing or None, source kind) from the parsed input arguments."""
     from .. import measure

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 NAME = "export"
 HELP = ("Write the Voronoi tessellation of a simulated tissue (run directory, .npz or .gsd) as a VTU "
@@ -18,16 +17,9 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from ..geometry import tessellate
     from ..geometry.export import to_vtk
-    from ._inputs import _simulated
+    from ._inputs import load_simulated
 
-    src = Path(args.tissue)
-    if not src.exists():
-        raise FileNotFoundError(f"no such file or directory: {src}")
-    sim = _simulated(src)
-    if sim is None:
-        raise ValueError(f"{src} is not a simulated tissue (a run directory, an .npz with positions, types and "
-                         "box, or a .gsd trajectory)")
-    points, types, box = sim
+    points, types, box = load_simulated(args.tissue)
     tess = tessellate(points, box)
     out = to_vtk(tess, args.output, cell_data={"type": types})
     print(json.dumps({"vtu": str(out), "cells": tess.n_cells, "facets": int((~tess.facet_zero_area).sum())}, indent=2))

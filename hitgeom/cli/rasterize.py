@@ -29,20 +29,13 @@ def run(args) -> int:
 
     from .. import data
     from .._atomic import atomic_path
-    from ._inputs import _simulated
+    from ._inputs import load_simulated
 
     if not 2.0 <= args.voxels_per_l0 <= 64.0:
         raise ValueError(f"--voxels-per-l0 {args.voxels_per_l0} is absurd: use 6-24 (12 is typical)")
     if not 0.25 <= args.z_factor <= 8.0:
         raise ValueError(f"--z-factor {args.z_factor} is absurd: use 1-4 (confocal stacks are ~2-3)")
-    src = Path(args.tissue)
-    if not src.exists():
-        raise FileNotFoundError(f"no such file or directory: {src}")
-    sim = _simulated(src)
-    if sim is None:
-        raise ValueError(f"{src} is not a simulated tissue (a run directory, an .npz with positions, types and "
-                         "box, or a .gsd trajectory)")
-    points, types, box = sim
+    points, types, box = load_simulated(args.tissue)
     points = np.mod(np.asarray(points, float) + np.asarray(args.shift) * box, box)
     labels, spacing = data.rasterize(points, box, voxels_per_l0=args.voxels_per_l0, z_factor=args.z_factor)
     dtype = np.uint16 if labels.max() < 65536 else np.uint32

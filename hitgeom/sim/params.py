@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, fields
-from pathlib import Path
+
+from .._toml import read_toml
 
 INITIAL_STATES = ("bilayer", "random", "bcc", "fcc", "hexagonal_prisms", "hcp")
 TYPE_RULES = ("default", "random", "slab", "sphere")
@@ -125,14 +125,7 @@ class SimParams:
     @classmethod
     def from_toml(cls, path) -> "SimParams":
         """Read a ``[simulation]`` table (or a flat file) of parameters."""
-        path = Path(path)
-        try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise FileNotFoundError(f"no such config file: {path}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path} is not valid TOML: {exc}") from None
+        data = read_toml(path, "config")
         return cls.from_dict(data.get("simulation", data))
 
     def to_dict(self) -> dict:
