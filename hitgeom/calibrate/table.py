@@ -54,7 +54,7 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
     ``n_interface_cells`` interface cells); ``sem`` the standard error of ``mean``, from the
     scatter of run means when there are at least two runs (the larger of that and the
     snapshot-based value); ``drift`` the z-score of (second half - first half of each run's
-    snapshots): |drift| > 3 says the runs were not yet stationary.
+    snapshots) against the snapshot spread: |drift| > 3 says the runs were not yet stationary.
     """
     rows = []
     for (s0, sigma), g in snapshots.groupby(GRID, sort=True):
@@ -71,9 +71,10 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
             if len(run_means) > 1:
                 sem = max(sem, float(run_means.std(ddof=1) / np.sqrt(len(run_means))))
             late, early = v[ok & half.to_numpy()], v[ok & ~half.to_numpy()]
-            if len(late) > 1 and len(early) > 1:
-                se = np.sqrt(np.var(late, ddof=1) / len(late) + np.var(early, ddof=1) / len(early))
-                drift = float((late.mean() - early.mean()) / se) if se > 0 else 0.0
+            if len(late) and len(early) and std > 0:
+                # against the pooled snapshot spread: stable with few snapshots per half (a
+                # per-half variance from two values would make the z-score heavy-tailed)
+                drift = float((late.mean() - early.mean()) / (std * np.sqrt(1 / len(late) + 1 / len(early))))
             else:
                 drift = np.nan
             row.update({f"{k}_mean": mean, f"{k}_std": std, f"{k}_sem": sem, f"{k}_drift": drift})
