@@ -1,4 +1,4 @@
-"""``hitgeom info``: versions, numba threading, bundled data."""
+"""``hitgeom info``: versions, numba threading, the calibration table, bundled data."""
 
 from __future__ import annotations
 
@@ -32,6 +32,7 @@ def collect() -> dict:
     threading = _threading_layer()
     files = bundled()
     return {
+        "calibration": _calibration(),
         "hitgeom": __version__,
         "platform": platform.platform(),
         "versions": versions,
@@ -42,6 +43,20 @@ def collect() -> dict:
             for name, p in files.items()
         },
     }
+
+
+def _calibration() -> dict:
+    """What the shipped calibration table holds (or why it cannot be read)."""
+    from ..calibrate import CalibrationTable, default_table_path
+
+    path = default_table_path()
+    try:
+        t = CalibrationTable.load(path)
+    except ValueError as exc:
+        return {"path": str(path), "error": str(exc)}
+    return {"path": str(path), "runs": int(len(t.runs)), "s0": [float(v) for v in t.s0_grid],
+            "sigma": [float(v) for v in t.sigma_grid], "n": sorted(int(v) for v in t.runs["n"].unique()),
+            "cpu_hours": round(float(t.meta.get("cpu_hours", 0.0)), 2)}
 
 
 def _threading_layer() -> str:
@@ -74,6 +89,12 @@ def run(args) -> int:
         print(f"  {k:10s} {v if v is not None else 'not installed'}")
     nb = report["numba"]
     print(f"numba: {nb['threads']} threads, threading layer {nb['threading_layer']}")
+    cal = report["calibration"]
+    if "error" in cal:
+        print(f"calibration table: unreadable ({cal['error']})")
+    else:
+        print(f"calibration table: {cal['runs']} runs, N = {cal['n']}, s0 {cal['s0']}, sigma {cal['sigma']} "
+              f"({cal['cpu_hours']} CPU-hours)")
     print("bundled data:")
     for name, d in report["bundled_data"].items():
         state = f"{d['bytes']} bytes" if d["exists"] else "MISSING"
