@@ -34,6 +34,12 @@ def run(args) -> int:
         return 0
     table = calibrate(campaign, Path(args.output), scheduler=args.scheduler, n_workers=args.workers,
                       progress=not args.no_progress, keep_work=args.keep_work)
+    from .._atomic import atomic_path
+    from ..calibrate.figure import calibration_figure
+
+    with atomic_path(Path(args.output) / "calibration.png") as tmp:
+        calibration_figure(table, Path(str(tmp) + ".png"))
+        Path(str(tmp) + ".png").replace(tmp)
     drift = [c for c in table.aggregate.columns if c.endswith("_drift")]
     worst = float(table.aggregate[drift].abs().max().max()) if drift else float("nan")
     print(json.dumps({"table": str(args.output), "runs": int(len(table.runs)), "grid_points": int(len(table.aggregate)),

@@ -83,6 +83,10 @@ def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_pa
     pd.testing.assert_frame_equal(again.snapshots, table.snapshots)
     loaded = CalibrationTable.load(out, require=["registry"])
     pd.testing.assert_frame_equal(loaded.aggregate, table.aggregate, check_exact=False, rtol=1e-9, check_dtype=False)
+    from hitgeom.calibrate.figure import calibration_figure
+
+    calibration_figure(table, out / "curves.png")
+    assert (out / "curves.png").stat().st_size > 20_000
     # another protocol may not be mixed into the same directory
     other = Campaign.from_dict({**TINY, "protocol": {**TINY["protocol"], "snapshots": 4}})
     with pytest.raises(ValueError, match="another \\[protocol\\]"):
