@@ -29,6 +29,7 @@ def test_interpolated_surfaces_pass_through_the_grid_points_and_stay_smooth(mode
     assert err < 0.02  # 0.4 of the single-snapshot spread of "a"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("s0,sigma", [(5.45, 0.05), (5.45, 0.5), (5.65, 1.5), (5.55, 3.0)])
 def test_intervals_cover_the_truth_at_their_nominal_rate(model, s0, sigma):
     rng = np.random.default_rng(int(sigma * 1000 + s0 * 10))
