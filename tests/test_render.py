@@ -1,7 +1,6 @@
 """Off-screen rendering of a tissue (pyvista): a picture with cells and rods, clear errors."""
 
 import numpy as np
-import pytest
 
 from hitgeom.cli import main
 
