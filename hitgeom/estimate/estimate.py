@@ -92,6 +92,15 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         raise ValueError(f"s0 = {s0} lies outside the calibrated range {model.s0[0]:g}-{model.s0[-1]:g}")
     logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0)
     s0_axis = model.s0 if s0 is None else np.array([float(s0)])
+    # consistency of the signatures at the best point, and the scale factor of their errors
+    i, j = np.unravel_index(np.argmax(logl), logl.shape)
+    dof = max(len(names) - (1 if s0 is not None else 2), 1)
+    chi2_min = float(chi2[i, j])
+    p_value = float(chi2_dist.sf(chi2_min, dof))
+    scale = max(1.0, chi2_min / dof)
+    if scale > 1.0:
+        logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0, scale=scale)
+        i, j = np.unravel_index(np.argmax(logl), logl.shape)
     # marginals (flat priors in s0 and u)
     m = logl.max()
     post = np.exp(logl - m)
@@ -110,16 +119,12 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     below = d2 < DETECTION_DCHI2
     sigma["below_detection"] = bool(below)
     sigma["delta_chi2_sigma0"] = d2
-    # consistency of the signatures at the best point
-    i, j = np.unravel_index(np.argmax(logl), logl.shape)
-    dof = max(len(names) - (1 if s0 is not None else 2), 1)
-    chi2_min = float(chi2[i, j])
-    p_value = float(chi2_dist.sf(chi2_min, dof))
-    consistency = {"chi2": chi2_min, "dof": int(dof), "p_value": p_value, "consistent": bool(p_value >= 0.01)}
+    consistency = {"chi2": chi2_min, "dof": int(dof), "p_value": p_value, "consistent": bool(p_value >= 0.01),
+                   "error_scale_factor": float(np.sqrt(scale))}
     if p_value < 0.01:
         warnings.append(f"the signatures disagree with each other at the best fit (chi2 = {chi2_min:.1f} for "
                         f"{dof} dof, p = {p_value:.1e}): the tissue is unlike the calibrated model in some "
-                        "respect; compare the per-signature estimates")
+                        f"respect; errors scaled by {np.sqrt(scale):.2f}; compare the per-signature estimates")
     # one signature at a time (with s_bulk for s0 when s0 is estimated)
     rows = []
     sd_all = np.sqrt(np.diag(cov))
@@ -134,7 +139,8 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         keep = [k] + ([names.index("s_bulk")] if (s0 is None and "s_bulk" in names and name != "s_bulk") else [])
         sub = _submodel(model, keep)
         sl, _ = log_likelihood(sub, values[keep], cov[np.ix_(keep, keep)], n_interface,
-                               systematics=None if systematics is None else np.asarray(systematics)[keep], s0=s0)
+                               systematics=None if systematics is None else np.asarray(systematics)[keep], s0=s0,
+                               scale=scale)
         spost = np.exp(sl - sl.max()).sum(axis=0)
         r1, _ = summarize_1d(model.u, np.log(np.maximum(spost, 1e-300)), from_u)
         row.update({"sigma_median": r1["median"], "sigma_ci68_low": r1["ci68"][0], "sigma_ci68_high": r1["ci68"][1]})
@@ -187,4 +193,5 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
 def _submodel(model: CalibrationModel, keep) -> CalibrationModel:
     return CalibrationModel(names=tuple(model.names[k] for k in keep), s0=model.s0, u=model.u,
                             mean=model.mean[..., keep], std=model.std[..., keep], sem=model.sem[..., keep],
-                            n_cal=model.n_cal, table=model.table, dropped_s0=model.dropped_s0)
+                            n_cal=model.n_cal, table=model.table, dropped_s0=model.dropped_s0,
+                            interp_sd=None if model.interp_sd is None else model.interp_sd[keep])

@@ -37,6 +37,16 @@ def _interp2(s0, u, values, s0_new, u_new):
     return PchipInterpolator(s0, rows, axis=0)(s0_new)
 
 
+def _loo_rms(u, mean) -> float:
+    """RMS error of PCHIP along u at each interior grid point left out, over all s0 rows."""
+    errs = []
+    for row in mean:
+        for j in range(1, len(u) - 1):
+            keep = np.arange(len(u)) != j
+            errs.append(float(PchipInterpolator(u[keep], row[keep])(u[j])) - row[j])
+    return float(np.sqrt(np.mean(np.square(errs)))) if errs else 0.0
+
+
 @dataclass
 class CalibrationModel:
     """Interpolated calibration surfaces of a set of signatures on a fine (s0, u) grid.
@@ -54,6 +64,10 @@ class CalibrationModel:
     table : CalibrationTable
     dropped_s0 : tuple
         s0 rows of the table left out because some sigma has no run yet.
+    interp_sd : ndarray
+        (K,) interpolation error per signature: half the root-mean-square leave-one-out error
+        of the PCHIP interpolant along sigma over the grid's interior points (the left-out point
+        doubles the spacing there, so half of it is a conservative guess for the real grid).
     """
 
     names: tuple
@@ -65,6 +79,7 @@ class CalibrationModel:
     n_cal: np.ndarray
     table: CalibrationTable
     dropped_s0: tuple = ()
+    interp_sd: np.ndarray | None = None
 
     @property
     def sigma(self) -> np.ndarray:
@@ -99,6 +114,7 @@ class CalibrationModel:
         uf = np.linspace(ug[0], ug[-1], n_u)
         shape = (len(s0g), len(sg))
         out = {"mean": [], "std": [], "sem": []}
+        interp = []
         for k in names:
             mean = agg[f"{k}_mean"].to_numpy(float).reshape(shape)
             std = agg[f"{k}_std"].to_numpy(float).reshape(shape)
@@ -109,10 +125,12 @@ class CalibrationModel:
             floor = 1e-6 * max(1.0, float(np.nanmax(np.abs(mean))))
             std = np.where(np.isfinite(std) & (std > floor), std, np.nanmax(std) if np.isfinite(std).any() else floor)
             sem = np.where(np.isfinite(sem) & (sem > 0), sem, std)
+            interp.append(_loo_rms(ug, mean) / 2.0)
             out["mean"].append(_interp2(s0g, ug, mean, s0f, uf))
             out["std"].append(np.exp(_interp2(s0g, ug, np.log(std), s0f, uf)))
             out["sem"].append(np.exp(_interp2(s0g, ug, np.log(sem), s0f, uf)))
         ncal = agg["n_interface_cells"].to_numpy(float).reshape(shape)
         return cls(names=tuple(names), s0=s0f, u=uf, mean=np.stack(out["mean"], axis=-1),
                    std=np.stack(out["std"], axis=-1), sem=np.stack(out["sem"], axis=-1),
-                   n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table, dropped_s0=tuple(dropped))
+                   n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table, dropped_s0=tuple(dropped),
+                   interp_sd=np.array(interp))

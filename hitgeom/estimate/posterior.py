@@ -5,16 +5,20 @@ fine (s0, u) grid of a :class:`~.model.CalibrationModel`:
 
     r = m - mean(theta)
     var_k = max(bootstrap var_k, std_k(theta)^2 n_cal(theta) / n) + sem_k(theta)^2 + syst_k^2
-    Sigma = D R D,  D = diag(sqrt(var)),  R = (1 - SHRINK) R_boot + SHRINK I
+            + interp_k^2
+    Sigma = S^2 D R D,  D = diag(sqrt(var)),  R = (1 - SHRINK) R_boot + SHRINK I
     log L = -1/2 r^T Sigma^-1 r - 1/2 log det Sigma
 
 The sampling variance is the larger of the tissue's own bootstrap and the calibration's
 snapshot scatter rescaled to the number of interface cells measured (the bootstrap treats
 cells as independent and can underestimate it; the rescaled scatter includes the correlations
 of neighbouring cells in the model); the calibration mean's own error and any systematic error
-of the measurement (e.g. voxelisation) add to it. The correlation between signatures is that
-of the bootstrap, shrunk towards independence. The prior is flat in s0 and in u over the
-calibrated ranges.
+of the measurement (e.g. voxelisation) and the interpolation error of the calibration surfaces
+add to it. The correlation between signatures is that of the bootstrap, shrunk towards
+independence. S^2 = max(1, chi2_min / dof) is the scale factor of signatures that disagree with
+each other (the Particle Data Group's rule for inconsistent measurements): where the best fit is
+worse than the stated errors allow, every error is scaled up until it is not. The prior is flat
+in s0 and in u over the calibrated ranges.
 """
 
 from __future__ import annotations
@@ -28,8 +32,9 @@ SHRINK = 0.2
 DETECTION_DCHI2 = 3.841
 
 
-def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None):
-    """log L on the model's grid: (len(s0 grid), len(u)) or, with ``s0`` given, (1, len(u))."""
+def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None, scale=1.0):
+    """log L on the model's grid: (len(s0 grid), len(u)) or, with ``s0`` given, (1, len(u)).
+    ``scale`` multiplies the whole covariance (the scale factor of inconsistent signatures)."""
     values = np.asarray(values, float)
     K = len(values)
     boot_var = np.diag(boot_cov).copy()
@@ -40,8 +45,9 @@ def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0
     R = (1.0 - SHRINK) * R + SHRINK * np.eye(K)
     mean, std, sem, ncal = (model.mean, model.std, model.sem, model.n_cal) if s0 is None else model.at_s0(s0)
     syst = np.zeros(K) if systematics is None else np.asarray(systematics, float)
-    var = np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2
-    D = np.sqrt(var)
+    interp = np.zeros(K) if model.interp_sd is None else np.asarray(model.interp_sd, float)
+    var = np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2 + interp**2
+    D = np.sqrt(var * scale)
     cov = D[..., :, None] * R * D[..., None, :]
     r = values - mean
     sol = np.linalg.solve(cov, r[..., None])[..., 0]
