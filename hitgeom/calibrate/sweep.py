@@ -70,10 +70,17 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
     -------
     CalibrationTable
         The table of every finished run of the campaign (also written to ``outdir``).
+
+    Raises
+    ------
+    ValueError
+        When runs failed: after the others have finished and the table of the finished runs
+        is written; the message names one failure.
     """
     outdir = Path(outdir)
     _check_campaign(campaign, outdir)
     todo = pending_runs(campaign, outdir)
+    failed = {}
     if todo:
         from dask.distributed import as_completed
 
@@ -87,8 +94,15 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
                 bar = tqdm(total=total, initial=total - len(todo), unit="run", desc="calibrate", dynamic_ncols=True)
             futures = [client.submit(run_calibration, spec, str(outdir), keep_work=keep_work,
                                      key=f"hitgeom-{campaign.name}-{spec.run_id}", pure=False) for spec in todo]
+            ids = {fut.key: spec.run_id for fut, spec in zip(futures, todo)}
             for fut in as_completed(futures):
-                fut.result()  # a failed run raises here; the others keep their stored results
+                try:
+                    fut.result()
+                except Exception as exc:  # one run's failure must not stop the others
+                    failed[ids[fut.key]] = f"{type(exc).__name__}: {exc}"
+                    if bar is not None:
+                        bar.set_postfix(failed=len(failed))
+                    continue
                 if bar is not None:
                     bar.update(1)
         finally:
@@ -97,7 +111,12 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
             client.close()
             if cluster is not None:
                 cluster.close()
-    return write_table(campaign, outdir)
+    table = write_table(campaign, outdir)
+    if failed:
+        first = next(iter(failed.items()))
+        raise ValueError(f"{len(failed)} run(s) failed (the table holds the {len(table.runs)} finished ones; "
+                         f"rerun to retry them from their checkpoints), e.g. {first[0]}: {first[1]}")
+    return table
 
 
 def write_table(campaign: Campaign, outdir) -> CalibrationTable:

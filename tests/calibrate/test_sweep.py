@@ -108,3 +108,27 @@ def test_tables_of_another_format_or_without_a_signature_are_refused(tmp_path):
         CalibrationTable.load(out)
     with pytest.raises(ValueError, match="not a calibration table"):
         CalibrationTable.load(tmp_path)
+
+
+def test_a_failing_run_does_not_stop_the_others(tmp_path, monkeypatch):
+    """A run that raises is reported after the others finished; the table holds the rest and a
+    rerun retries only the failed one."""
+    import hitgeom.calibrate.sweep as sweep
+
+    camp = Campaign.from_dict({**TINY, "campaign": {**TINY["campaign"], "replicates": 1}})
+    bad = camp.runs()[2].run_id
+    real = sweep.run_calibration
+
+    def flaky(spec, outdir, **kw):
+        if spec.run_id == bad:
+            raise FloatingPointError("simulated failure")
+        return real(spec, outdir, **kw)
+
+    monkeypatch.setattr(sweep, "run_calibration", flaky)
+    out = tmp_path / "t"
+    with pytest.raises(ValueError, match=r"1 run\(s\) failed .* FloatingPointError: simulated failure"):
+        calibrate(camp, out, scheduler=None, n_workers=1, progress=False)
+    assert len(CalibrationTable.load(out).runs) == 3
+    assert [s.run_id for s in pending_runs(camp, out)] == [bad]
+    monkeypatch.setattr(sweep, "run_calibration", real)
+    assert len(calibrate(camp, out, n_workers=1, progress=False).runs) == 4
