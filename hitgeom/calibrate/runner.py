@@ -77,6 +77,7 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
             numba.set_num_threads(1)
         except Exception:  # pragma: no cover - numba without threading layer
             pass
+    prov = provenance()  # the code this run starts with
     work = outdir / "work" / spec.run_id
     part = work / "snapshots.json"
     sim_dir = work / "sim"
@@ -108,7 +109,7 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
         "full_rebuilds": int(sim.counters.get("full_rebuilds", 0)),
         "final_energy_per_cell": float(log["energy_per_cell"].iloc[-1]) if len(log) else float("nan"),
         "host": platform.node(), "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "provenance": provenance(), "snapshots": sorted(rows, key=lambda r: r["step"]),
+        "provenance": prov, "snapshots": sorted(rows, key=lambda r: r["step"]),
     }
     done.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(done, json.dumps(result, indent=1))
