@@ -84,7 +84,7 @@ def run(args) -> int:
     tab = result.table()
     with_cols = tab[["estimate", "sigma_median", "ci68_low", "ci68_high"]]
     print("  " + with_cols.to_string(index=False, float_format=lambda v: f"{v:.3g}").replace("\n", "\n  "))
+    print(f"  wrote {out / 'estimate.json'}" + ("" if args.no_figure else f" and {out / 'estimate.png'}"), flush=True)
     for w in result.warnings:
         print(f"  warning: {w}", file=sys.stderr)
-    print(f"  wrote {out / 'estimate.json'}" + ("" if args.no_figure else f" and {out / 'estimate.png'}"))
     return 0
