@@ -53,8 +53,10 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
     ``std`` is the spread of single snapshots (the sampling scatter of a tissue with about
     ``n_interface_cells`` interface cells); ``sem`` the standard error of ``mean``, from the
     scatter of run means when there are at least two runs (the larger of that and the
-    snapshot-based value); ``drift`` the z-score of (second half - first half of each run's
-    snapshots) against the snapshot spread: |drift| > 3 says the runs were not yet stationary.
+    snapshot-based value); ``change`` the mean of the second half of each run's snapshots minus
+    the first half, and ``drift`` that change in units of ``std``. With a few snapshots per
+    point ``drift`` is bounded (1.73 at most for 2 + 2 snapshots), so stationarity is judged
+    across the grid by :func:`drift_test`.
     """
     rows = []
     for (s0, sigma), g in snapshots.groupby(GRID, sort=True):
@@ -71,15 +73,29 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
             if len(run_means) > 1:
                 sem = max(sem, float(run_means.std(ddof=1) / np.sqrt(len(run_means))))
             late, early = v[ok & half.to_numpy()], v[ok & ~half.to_numpy()]
-            if len(late) and len(early) and std > 0:
-                # against the pooled snapshot spread: stable with few snapshots per half (a
-                # per-half variance from two values would make the z-score heavy-tailed)
-                drift = float((late.mean() - early.mean()) / (std * np.sqrt(1 / len(late) + 1 / len(early))))
-            else:
-                drift = np.nan
-            row.update({f"{k}_mean": mean, f"{k}_std": std, f"{k}_sem": sem, f"{k}_drift": drift})
+            change = float(late.mean() - early.mean()) if len(late) and len(early) else np.nan
+            drift = change / std if std > 0 else np.nan
+            row.update({f"{k}_mean": mean, f"{k}_std": std, f"{k}_sem": sem, f"{k}_drift": drift,
+                        f"{k}_change": change})
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def drift_test(agg: pd.DataFrame, signatures=SIGNATURES) -> dict:
+    """Is a signature still drifting, across the whole grid? A t-test of the per-point changes
+    (second half minus first half of the snapshots): ``t`` near 0 says stationary; |t| > 3 says
+    the signature still moves at the end of the protocol (by ``mean_change`` on average,
+    ``mean_drift`` snapshot spreads)."""
+    out = {}
+    for k in signatures:
+        d = agg[f"{k}_change"].to_numpy(float)
+        d = d[np.isfinite(d)]
+        if len(d) < 3:
+            continue
+        se = float(np.std(d, ddof=1) / np.sqrt(len(d)))
+        out[k] = {"mean_change": float(np.mean(d)), "t": float(np.mean(d) / se) if se > 0 else 0.0,
+                  "mean_drift": float(np.nanmean(agg[f"{k}_drift"])), "points": int(len(d))}
+    return out
 
 
 @dataclass
@@ -121,12 +137,13 @@ class CalibrationTable:
         results = sorted(results, key=lambda r: (r["s0"], r["sigma"], r["replicate"]))
         snaps = pd.DataFrame([row for r in results for row in _snapshot_rows(r)])
         runs = pd.DataFrame([_run_row(r) for r in results])
+        agg = aggregate(snaps)
         meta = {"format": TABLE_FORMAT, "kind": "hitgeom calibration table", "created_with": provenance(),
                 "campaign": campaign.to_dict() if campaign is not None else None,
                 "signatures": list(SIGNATURES), "n_runs": len(runs),
                 "cpu_hours": float(runs["wall_time_s"].sum() / 3600.0),
-                "commits": sorted(runs["git_commit"].unique().tolist())}
-        return cls(snapshots=snaps, runs=runs, aggregate=aggregate(snaps), meta=meta)
+                "commits": sorted(runs["git_commit"].unique().tolist()), "drift": drift_test(agg)}
+        return cls(snapshots=snaps, runs=runs, aggregate=agg, meta=meta)
 
     def save(self, outdir) -> None:
         """Write the three tables and ``calibration.json`` (each atomically)."""

@@ -40,8 +40,7 @@ def run(args) -> int:
     with atomic_path(Path(args.output) / "calibration.png") as tmp:
         calibration_figure(table, Path(str(tmp) + ".png"))
         Path(str(tmp) + ".png").replace(tmp)
-    drift = [c for c in table.aggregate.columns if c.endswith("_drift")]
-    worst = float(table.aggregate[drift].abs().max().max()) if drift else float("nan")
+    drifting = {k: round(v["t"], 1) for k, v in table.meta.get("drift", {}).items() if abs(v["t"]) > 3}
     print(json.dumps({"table": str(args.output), "runs": int(len(table.runs)), "grid_points": int(len(table.aggregate)),
-                      "cpu_hours": round(table.meta["cpu_hours"], 3), "max_abs_drift_z": round(worst, 2)}, indent=2))
+                      "cpu_hours": round(table.meta["cpu_hours"], 3), "still_drifting_t": drifting}, indent=2))
     return 0
