@@ -187,7 +187,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
                      "n_runs": meta.get("n_runs"), "planned_runs": planned,
                      "s0_range": [float(model.s0[0]), float(model.s0[-1])],
                      "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])]},
-        model=model)
+        model=model, systematics=None if systematics is None else np.asarray(systematics, float))
 
 
 def _submodel(model: CalibrationModel, keep) -> CalibrationModel:

@@ -48,6 +48,7 @@ class EstimateResult:
     posterior_u: np.ndarray
     calibration: dict
     model: object = field(repr=False, default=None)
+    systematics: np.ndarray | None = None
 
     @property
     def statement(self) -> str:
@@ -106,8 +107,12 @@ class EstimateResult:
             ax.plot(x, mean[0, :, k], color="C0", label=f"calibration, s0 = {self.s0['map']:.2f}")
             ax.fill_between(x, mean[0, :, k] - band[:, k], mean[0, :, k] + band[:, k], color="C0", alpha=0.25)
             v, sd = self.values[k], np.sqrt(self.covariance[k, k])
+            syst = 0.0 if self.systematics is None else float(self.systematics[k])
+            tot = np.sqrt(sd**2 + syst**2)
+            if syst > 0:
+                ax.axhspan(v - tot, v + tot, color="C3", alpha=0.12, label="+ systematic")
             ax.axhspan(v - sd, v + sd, color="C3", alpha=0.25)
-            ax.axhline(v, color="C3", lw=1, label="measured")
+            ax.axhline(v, color="C3", lw=1, label="measured (bootstrap sd)")
             ax.axvspan(lo + SIGMA_FLOOR, hi + SIGMA_FLOOR, color="0.5", alpha=0.15)
             ax.set_xscale("log")
             ax.set_title(name, fontsize=9)
