@@ -71,7 +71,7 @@ def main(argv=None):
     if args.write:
         out = Path(__file__).resolve().parents[1] / "hitgeom" / "data" / "files" / "label_systematics.json"
         out.write_text(json.dumps({"command": "python benchmarks/label_systematics.py " + " ".join(
-            Path(s).name for s in args.states) + f" --voxels {args.voxels:g} --write", "entries": entries}, indent=2))
+            args.states) + f" --voxels {args.voxels:g} --write", "entries": entries}, indent=2))
         print(f"wrote {out}")
 
 

@@ -1,6 +1,5 @@
 """Every notebook in notebooks/ executes top to bottom in its QUICK setting."""
 
-import os
 from pathlib import Path
 
 import pytest

@@ -29,6 +29,12 @@ def add_input_arguments(parser, *, types_required: bool = False) -> None:
     parser.add_argument("--no-progress", action="store_true")
 
 
+def add_simulated_arguments(parser, output_help: str) -> None:
+    """The positional TISSUE (a simulated tissue) and ``-o OUTPUT`` of export / render / rasterize."""
+    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
+    parser.add_argument("-o", "--output", required=True, help=output_help)
+
+
 def _simulated(stack: Path):
     """(positions, types, box) of a simulated tissue, or None when ``stack`` is not one."""
     if stack.is_dir() and (stack / "checkpoint.npz").exists():

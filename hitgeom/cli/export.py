@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 
+from ._inputs import add_simulated_arguments
+
 NAME = "export"
 HELP = ("Write the Voronoi tessellation of a simulated tissue (run directory, .npz or .gsd) as a VTU "
         "file of cell polygons with type, volume and shape index, for ParaView.")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
-    parser.add_argument("-o", "--output", required=True, help="VTU file to write")
+    add_simulated_arguments(parser, "VTU file to write")
 
 
 def run(args) -> int:

@@ -7,14 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ._inputs import add_simulated_arguments
+
 NAME = "rasterize"
 HELP = ("Rasterise a simulated tissue (run directory, .npz or .gsd) into a label OME-TIFF with its "
         "voxel spacing and a types CSV: the synthetic segmentation the label path is validated on.")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
-    parser.add_argument("-o", "--output", required=True, help="label stack to write (.tif / .ome.tif)")
+    add_simulated_arguments(parser, "label stack to write (.tif / .ome.tif)")
     parser.add_argument("--types-out", help="types CSV to write (default: STACK_types.csv beside the stack)")
     parser.add_argument("--voxels-per-l0", type=float, default=12.0, help="in-plane voxels per cell length (default 12)")
     parser.add_argument("--z-factor", type=float, default=1.0, help="z spacing / in-plane spacing (default 1)")

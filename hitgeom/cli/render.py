@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 
+from ._inputs import add_simulated_arguments
+
 NAME = "render"
 HELP = ("Render a simulated tissue (run directory, .npz or .gsd) off screen: the interface cells of one "
         "type coloured by long-axis length, long axes as rods, like the paper's figure 2a (needs pyvista).")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("tissue", help="a run directory, an .npz with positions/types/box, or a .gsd trajectory")
-    parser.add_argument("-o", "--output", required=True, help="PNG to write")
+    add_simulated_arguments(parser, "PNG to write")
     parser.add_argument("--type", type=int, default=1, help="cell type shown (0 or 1; default 1)")
     parser.add_argument("--all-cells", action="store_true", help="every cell of the type, not just the interface layer")
     parser.add_argument("--no-rods", action="store_true", help="do not draw the long axes")
