@@ -60,16 +60,15 @@ def _row(res, **kw):
 def report(df) -> dict:
     out = {}
     for path, g in df.groupby("path"):
-        inside = (g.ci95_low <= g.sigma_true) & (g.sigma_true <= g.ci95_high)
-        pos = g[g.sigma_true > 0]
+        pos = g[g.sigma_true > 0]  # at sigma = 0 the criterion is "below detection", not coverage
         zero = g[g.sigma_true == 0]
         big = g[g.sigma_true >= 0.3]
         rel = np.abs(big.sigma_median - big.sigma_true) / big.sigma_true
         out[path] = {
             "estimates": int(len(g)), "runs": int(g.run_id.nunique()),
-            "coverage95_all": float(inside.mean()),
             "coverage95_sigma>0": float(((pos.ci95_low <= pos.sigma_true) & (pos.sigma_true <= pos.ci95_high)).mean()),
-            "coverage68_all": float(((g.ci68_low <= g.sigma_true) & (g.sigma_true <= g.ci68_high)).mean()),
+            "coverage68_sigma>0": float(((pos.ci68_low <= pos.sigma_true) & (pos.sigma_true <= pos.ci68_high)).mean()),
+            "runs_sigma>0": int(pos.run_id.nunique()),
             "median_rel_error_sigma>=0.3": float(rel.median()) if len(rel) else None,
             "below_detection_at_sigma0": float(zero.below_detection.mean()) if len(zero) else None,
             "false_below_detection_sigma>=0.3": float(big.below_detection.mean()) if len(big) else None,
