@@ -116,7 +116,10 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     s0_res.pop("upper95", None)
     # detection: is the best sigma = 0 fit acceptable?
     d2 = float(2.0 * (m - logl[:, 0].max()))
-    below = d2 < DETECTION_DCHI2
+    # ... or is the whole 95 % range below the smallest tension the table resolves?
+    positive = model.table.sigma_grid[model.table.sigma_grid > 0]
+    floor = float(positive.min()) if len(positive) else 0.0
+    below = d2 < DETECTION_DCHI2 or sigma["upper95"] < floor
     sigma["below_detection"] = bool(below)
     sigma["delta_chi2_sigma0"] = d2
     consistency = {"chi2": chi2_min, "dof": int(dof), "p_value": p_value, "consistent": bool(p_value >= 0.01),

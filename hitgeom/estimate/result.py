@@ -19,7 +19,8 @@ class EstimateResult:
     sigma : dict
         ``map`` (mode of the marginal posterior in u = log10(sigma + 0.01)), ``median``, ``ci68``
         and ``ci95`` (equal-tailed), ``upper95`` (one-sided 95 % bound), ``below_detection``
-        (True when sigma = 0 fits as well as the best fit: Delta chi2 < 3.84) and
+        (True when sigma = 0 fits as well as the best fit, Delta chi2 < 3.84, or when the
+        one-sided 95 % bound lies below the smallest positive sigma of the table) and
         ``delta_chi2_sigma0``.
     s0 : dict
         ``map``, ``median``, ``ci68``, ``ci95``, ``given``.

@@ -118,3 +118,17 @@ def test_a_partial_table_uses_its_complete_s0_rows_and_says_so():
     a.aggregate = g[~((g.s0 == 5.3) & (g.sigma == 0.0)) & ~((g.s0 != 5.3) & (g.sigma == 0.3))]
     with pytest.raises(ValueError, match="no s0 row with runs at every sigma"):
         CalibrationModel.from_table(a, syn.NAMES)
+
+
+def test_a_bound_below_the_smallest_calibrated_tension_is_below_detection(model):
+    """An upper bound under the table's first positive sigma (0.03) cannot be told from none,
+    whatever the likelihood-ratio test says."""
+    rng = np.random.default_rng(4)
+    rejected_zero = 0
+    for _ in range(5):
+        r = infer(model, *syn.draw(rng, 5.5, 0.004, 2000), 2000)  # many cells: a sharp posterior near 0
+        assert r.sigma["upper95"] < 0.03 and r.sigma["below_detection"]
+        rejected_zero += r.sigma["delta_chi2_sigma0"] > 3.841  # the ratio test alone would detect
+    assert rejected_zero >= 1
+    r = infer(model, *syn.draw(rng, 5.5, 0.3, 2000), 2000)
+    assert r.sigma["upper95"] > 0.03 and not r.sigma["below_detection"]
