@@ -13,8 +13,8 @@ CELL_MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
 LABEL_SUFFIXES = (".tif", ".tiff", ".h5", ".hdf5", ".zarr", ".npy", ".npz")
 
 
-def add_input_arguments(parser, *, types_required: bool = False) -> None:
-    parser.add_argument("stack", help="label volume (z, y, x): .tif .tiff .h5 .hdf5 .zarr .npy .npz; "
+def add_input_arguments(parser, *, types_required: bool = False, stack_optional: bool = False) -> None:
+    parser.add_argument("stack", nargs="?" if stack_optional else None, help="label volume (z, y, x): .tif .tiff .h5 .hdf5 .zarr .npy .npz; "
                                       "a surface mesh .vtk .vtu .vtp; a folder of LABEL.ply/.obj/.stl; or a "
                                       "simulated tissue: a run directory, .npz with positions/types/box, .gsd")
     parser.add_argument("--types", required=types_required,

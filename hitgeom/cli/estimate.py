@@ -17,10 +17,7 @@ EXAMPLE = ("example_stack.ome.tif", "example_types.csv")
 
 
 def add_arguments(parser) -> None:
-    add_input_arguments(parser)
-    for a in parser._actions:
-        if a.dest == "stack":
-            a.nargs = "?"
+    add_input_arguments(parser, stack_optional=True)  # --example needs no STACK
     parser.add_argument("--example", action="store_true",
                         help="run on the bundled example stack (a simulated bilayer at a known sigma)")
     parser.add_argument("--s0", type=float, help="preferred shape index, if known (default: estimated)")

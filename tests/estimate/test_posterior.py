@@ -59,9 +59,9 @@ def test_no_tension_is_reported_below_detection_and_a_large_one_is_not(model):
     assert not r.sigma["below_detection"]
     assert "below detection" not in r.statement
     r0 = infer(model, *syn.draw(np.random.default_rng(1), 5.5, 0.0, 250), 250)
-    if r0.sigma["below_detection"]:
-        assert r0.statement.startswith("below detection: sigma <")
-        assert r0.sigma["upper95"] < 0.6
+    assert r0.sigma["below_detection"]
+    assert r0.statement.startswith("below detection: sigma <")
+    assert r0.sigma["upper95"] < 0.1
 
 
 def test_s0_is_estimated_from_the_data_or_taken_as_given(model):
