@@ -158,12 +158,14 @@ class Campaign:
         return int(np.random.SeedSequence(key).generate_state(1, dtype=np.uint32)[0])
 
     def runs(self) -> list[RunSpec]:
-        """Every run of the campaign, replicates last (so a partial sweep covers the grid first)."""
+        """Every run of the campaign, replicates last (so a partial sweep covers the grid first);
+        the first replicate in grid order, later ones in :func:`spread_order` (so a partial
+        replicate samples the whole grid)."""
         out = []
         ckpt = math.gcd(self.snapshot_every, self.equilibrate_steps) if self.equilibrate_steps else self.snapshot_every
+        grid = [(s0, sigma) for s0 in self.s0 for sigma in self.sigma]
         for rep in range(self.replicates):
-            for s0 in self.s0:
-                for sigma in self.sigma:
+            for s0, sigma in (grid if rep == 0 else [grid[k] for k in spread_order(len(grid))]):
                     p = replace(self.base, s0=s0, sigma=sigma, seed=self.run_seed(s0, sigma, rep),
                                 steps=self.steps, initial="bilayer", types="default",
                                 trajectory_every=0, checkpoint_every=ckpt)
@@ -171,6 +173,16 @@ class Campaign:
                                        params=p, equilibrate_steps=self.equilibrate_steps,
                                        snapshot_every=self.snapshot_every, snapshots=self.snapshots))
         return out
+
+
+def spread_order(n: int) -> list[int]:
+    """A permutation of range(n) that strides through it by the integer nearest n / golden ratio
+    coprime with n, so that any prefix is spread evenly over the sequence."""
+    if n <= 2:
+        return list(range(n))
+    target = n / ((1 + 5 ** 0.5) / 2)
+    stride = min((k for k in range(1, n) if math.gcd(k, n) == 1), key=lambda k: abs(k - target))
+    return [(k * stride) % n for k in range(n)]
 
 
 def run_id(s0: float, sigma: float, replicate: int) -> str:

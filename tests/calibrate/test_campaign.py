@@ -43,6 +43,18 @@ def test_runs_cover_the_grid_replicates_last_with_stable_seeds(tmp_path):
     assert Campaign.from_dict(c.to_dict()).runs() == runs
 
 
+@pytest.mark.parametrize("n", [1, 2, 5, 40, 65, 130])
+def test_later_replicates_spread_over_the_grid(n):
+    from hitgeom.calibrate.campaign import spread_order
+
+    order = spread_order(n)
+    assert sorted(order) == list(range(n))
+    if n >= 40:  # any prefix of a fifth of the grid touches every fifth of it
+        first = order[: n // 5]
+        assert {k * 5 // n for k in first} == set(range(5))
+        assert order[:2] != [0, 1]
+
+
 @pytest.mark.parametrize("change,message", [
     ("sigma = [1.0, 0.0]", "[simulation] may not set"),
     ("snapshots = 3", "unknown [protocol]"),
