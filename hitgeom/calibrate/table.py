@@ -56,7 +56,11 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
     snapshot-based value); ``change`` the mean of the second half of each run's snapshots minus
     the first half, and ``drift`` that change in units of ``std``. With a few snapshots per
     point ``drift`` is bounded (1.73 at most for 2 + 2 snapshots), so stationarity is judged
-    across the grid by :func:`drift_test`.
+    across the grid by :func:`drift_test`. ``within`` is the snapshot spread inside one run
+    (pooled over runs) and ``between`` the spread of the runs' true means (the excess of the run
+    means' scatter over what ``within`` explains, floored at 0; NaN for one run): a run's
+    snapshots are correlated, so one run says nothing about how much another run at the same
+    point differs (:func:`between_run_ratio`).
     """
     rows = []
     for (s0, sigma), g in snapshots.groupby(GRID, sort=True):
@@ -69,15 +73,52 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
             mean = float(np.mean(v[ok])) if ok.any() else np.nan
             std = float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan
             sem = std / np.sqrt(ok.sum()) if ok.sum() > 1 else np.nan
-            run_means = g.loc[ok].groupby("run_id")[k].mean()
+            by_run = g.loc[ok].groupby("run_id")[k]
+            run_means = by_run.mean()
+            run_vars = by_run.var(ddof=1).dropna()
+            within = float(np.sqrt(run_vars.mean())) if len(run_vars) else np.nan
+            between = np.nan
             if len(run_means) > 1:
                 sem = max(sem, float(run_means.std(ddof=1) / np.sqrt(len(run_means))))
+                per_run = float(by_run.size().mean())
+                excess = float(run_means.var(ddof=1)) - (within**2 / per_run if np.isfinite(within) else 0.0)
+                between = float(np.sqrt(max(excess, 0.0)))
             late, early = v[ok & half.to_numpy()], v[ok & ~half.to_numpy()]
             change = float(late.mean() - early.mean()) if len(late) and len(early) else np.nan
             drift = change / std if std > 0 else np.nan
             row.update({f"{k}_mean": mean, f"{k}_std": std, f"{k}_sem": sem, f"{k}_drift": drift,
-                        f"{k}_change": change})
+                        f"{k}_change": change, f"{k}_within": within, f"{k}_between": between})
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def between_run_ratio(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
+    """How much independent runs at the same grid point differ, relative to the scatter of
+    snapshots inside a run, pooled over the grid points with at least two runs.
+
+    Per signature, ``ratio`` = sum over points of the between-run variance (the variance of the
+    run means less the within-run variance over the snapshots per run; unbiased, so not floored
+    per point) over the sum of the within-run variances, floored at 0 in the end; ``points`` the
+    number of replicated points it rests on (ratio NaN without any).
+    """
+    rows = []
+    for k in signatures:
+        num = den = 0.0
+        points = 0
+        for _, g in snapshots.groupby(GRID, sort=False):
+            g = g[np.isfinite(g[k].to_numpy(float))]
+            by_run = g.groupby("run_id")[k]
+            if by_run.ngroups < 2:
+                continue
+            var_in = by_run.var(ddof=1).dropna()
+            if len(var_in) == 0:
+                continue
+            w = float(var_in.mean())
+            num += float(by_run.mean().var(ddof=1)) - w / float(by_run.size().mean())
+            den += w
+            points += 1
+        ratio = max(num / den, 0.0) if den > 0 else np.nan
+        rows.append({"signature": k, "ratio": ratio, "points": points})
     return pd.DataFrame(rows)
 
 

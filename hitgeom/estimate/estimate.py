@@ -176,8 +176,13 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     if meta.get("campaign"):
         c = meta["campaign"]["campaign"]
         planned = len(c["s0"]) * len(c["sigma"]) * c["replicates"]
-        if meta.get("n_runs", planned) < planned:
-            warnings.append(f"the calibration table is partial ({meta['n_runs']} of {planned} runs)")
+        points = len(model.table.aggregate)
+        if points < len(c["s0"]) * len(c["sigma"]):
+            warnings.append(f"the calibration table is partial ({points} of {len(c['s0']) * len(c['sigma'])} "
+                            "grid points have runs)")
+    if model.between_ratio is None:
+        warnings.append("the calibration table has no grid point with replicate runs: the interval leaves out "
+                        "how much independent tissues at the same tension differ and is too narrow")
     if model.dropped_s0:
         warnings.append(f"s0 rows {', '.join(f'{v:g}' for v in model.dropped_s0)} of the table are incomplete and "
                         f"left out: s0 is estimated within {model.s0[0]:g}-{model.s0[-1]:g}")
@@ -188,6 +193,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         u=model.u, sigma_grid=model.sigma, s0_grid=s0_axis, log_posterior=logl - m, posterior_u=p_u,
         calibration={"format": meta.get("format"), "created_with": meta.get("created_with"),
                      "n_runs": meta.get("n_runs"), "planned_runs": planned,
+                     "replicated_points": int(model.replicated_points),
                      "s0_range": [float(model.s0[0]), float(model.s0[-1])],
                      "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])]},
         model=model, systematics=None if systematics is None else np.asarray(systematics, float))
@@ -197,4 +203,6 @@ def _submodel(model: CalibrationModel, keep) -> CalibrationModel:
     return CalibrationModel(names=tuple(model.names[k] for k in keep), s0=model.s0, u=model.u,
                             mean=model.mean[..., keep], std=model.std[..., keep], sem=model.sem[..., keep],
                             n_cal=model.n_cal, table=model.table, dropped_s0=model.dropped_s0,
-                            interp_sd=None if model.interp_sd is None else model.interp_sd[keep])
+                            interp_sd=None if model.interp_sd is None else model.interp_sd[keep],
+                            between_ratio=None if model.between_ratio is None else model.between_ratio[keep],
+                            replicated_points=model.replicated_points)

@@ -68,6 +68,22 @@ class CalibrationModel:
         (K,) interpolation error per signature: half the root-mean-square leave-one-out error
         of the PCHIP interpolant along sigma over the grid's interior points (the left-out point
         doubles the spacing there, so half of it is a conservative guess for the real grid).
+    between_ratio : ndarray or None
+        (K,) variance between independent runs at one grid point over the snapshot variance
+        inside a run (:func:`~hitgeom.calibrate.table.between_run_ratio`), pooled over the
+        replicated grid points; None when the table has no point with two runs, in which case
+        ``std`` and ``sem`` miss the run-to-run part.
+    replicated_points : int
+        Grid points with at least two runs.
+
+    Notes
+    -----
+    A tissue is one realisation: its signatures differ from the ensemble mean by the snapshot
+    scatter inside a run *and* by how its run differs from other runs (snapshots of one run are
+    correlated over the protocol's time span). So the spread used is
+    ``std = within sqrt(1 + between_ratio)`` and the error of a grid-point mean over R runs of
+    k snapshots ``sem = within sqrt((between_ratio + 1 / k) / R)`` (or the table's ``sem`` if
+    larger), with ``within`` the snapshot spread inside runs.
     """
 
     names: tuple
@@ -80,6 +96,8 @@ class CalibrationModel:
     table: CalibrationTable
     dropped_s0: tuple = ()
     interp_sd: np.ndarray | None = None
+    between_ratio: np.ndarray | None = None
+    replicated_points: int = 0
 
     @property
     def sigma(self) -> np.ndarray:
@@ -113,12 +131,21 @@ class CalibrationModel:
         s0f = np.linspace(s0g[0], s0g[-1], n_s0) if len(s0g) > 1 else s0g.copy()
         uf = np.linspace(ug[0], ug[-1], n_u)
         shape = (len(s0g), len(sg))
+        ratio, replicated = _between_ratio(table, names)
+        runs = agg["n_runs"].to_numpy(float).reshape(shape) if "n_runs" in agg else np.ones(shape)
+        per_run = agg["n_snapshots"].to_numpy(float).reshape(shape) / runs if "n_snapshots" in agg else np.ones(shape)
         out = {"mean": [], "std": [], "sem": []}
         interp = []
-        for k in names:
+        for j, k in enumerate(names):
             mean = agg[f"{k}_mean"].to_numpy(float).reshape(shape)
             std = agg[f"{k}_std"].to_numpy(float).reshape(shape)
             sem = agg[f"{k}_sem"].to_numpy(float).reshape(shape)
+            if ratio is not None and f"{k}_within" in agg:
+                within = agg[f"{k}_within"].to_numpy(float).reshape(shape)
+                within = np.where(np.isfinite(within), within, std)
+                lam = ratio[j]
+                std = within * np.sqrt(1.0 + lam)
+                sem = np.fmax(sem, within * np.sqrt((lam + 1.0 / per_run) / runs))
             if not np.isfinite(mean).all():
                 raise ValueError(f"the calibration table has no value of {k} at some grid points; "
                                  "leave that signature out (--signatures) or extend the table")
@@ -133,4 +160,18 @@ class CalibrationModel:
         return cls(names=tuple(names), s0=s0f, u=uf, mean=np.stack(out["mean"], axis=-1),
                    std=np.stack(out["std"], axis=-1), sem=np.stack(out["sem"], axis=-1),
                    n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table, dropped_s0=tuple(dropped),
-                   interp_sd=np.array(interp))
+                   interp_sd=np.array(interp), between_ratio=ratio, replicated_points=replicated)
+
+
+def _between_ratio(table: CalibrationTable, names):
+    """(between_ratio per signature or None, replicated grid points) of a table."""
+    from ..calibrate.table import between_run_ratio
+
+    snaps = table.snapshots
+    if snaps is None or len(snaps) == 0 or not set(names) <= set(snaps.columns):
+        return None, 0
+    r = between_run_ratio(snaps, names)
+    points = int(r["points"].min()) if len(r) else 0
+    if points == 0 or not np.isfinite(r["ratio"]).all():
+        return None, 0
+    return r["ratio"].to_numpy(float), points

@@ -112,6 +112,7 @@ def test_a_partial_table_uses_its_complete_s0_rows_and_says_so():
     assert m.dropped_s0 == (5.7,) and m.s0[-1] == pytest.approx(5.6)
     r = infer(m, *syn.draw(np.random.default_rng(0), 5.5, 0.6, 250), 250)
     assert any("s0 rows 5.7" in w for w in r.warnings)
+    assert any("no grid point with replicate runs" in w for w in r.warnings)  # no snapshots: no run-to-run spread
     # no complete row: 5.3 lacks sigma = 0, every other row lacks sigma = 0.3
     a = syn.table()
     g = a.aggregate
