@@ -3,11 +3,18 @@
 - :mod:`.bilayer` — bilayer steady states versus sigma (figures 2, 3, 6 and SM S2) from the
   calibration sweep: :func:`steady_state_curves`, :func:`registry_map`, :func:`registry_onset`,
   :func:`bilayer_geometry` (per-cell angles, heights, registry; per-facet areas).
+- :mod:`.restoring` — Hookean versus cusp-like restoring forces on interface cells of minimised
+  bilayers (SM): :func:`restoring_forces`, :func:`epsilon_scaling`, :func:`bulk_restoring_study`.
+- :mod:`.demixing` — sorting: :func:`dp_max` and :func:`dp_scaling` (DP_max versus N),
+  :func:`sorting_run` (DP(t) from a mixed start).
 - The toy models live in :mod:`hitgeom.sim.toy`.
 """
 
 from .bilayer import (CURVES, BilayerGeometry, bilayer_geometry, nearest, registry_map, registry_onset,
                       sin_theta_reference, snapshot_files, steady_state_curves)
+from .demixing import dp_max, dp_scaling, self_diffusion_time, sorting_run
+from .restoring import bulk_restoring_study, epsilon_scaling, restoring_forces
 
-__all__ = ["CURVES", "BilayerGeometry", "bilayer_geometry", "nearest", "registry_map", "registry_onset",
-           "sin_theta_reference", "snapshot_files", "steady_state_curves"]
+__all__ = ["CURVES", "BilayerGeometry", "bilayer_geometry", "bulk_restoring_study", "dp_max", "dp_scaling",
+           "epsilon_scaling", "nearest", "registry_map", "registry_onset", "restoring_forces",
+           "self_diffusion_time", "sin_theta_reference", "snapshot_files", "sorting_run", "steady_state_curves"]

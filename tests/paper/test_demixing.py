@@ -1,0 +1,44 @@
+"""DP_max versus N, and the sorting run's DP(t)."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hitgeom import measure
+from hitgeom.geometry import tessellate
+from hitgeom.paper.demixing import dp_max, dp_scaling, self_diffusion_time, sorting_run
+
+
+def test_dp_max_grows_towards_one_and_matches_measure():
+    t = dp_max(sizes=(64, 512), seeds=(0,))
+    assert t["dp"].is_monotonic_increasing and (t["dp"] < 1).all() and (t["dp"] > 0.2).all()
+    assert (t["interface_fraction"].diff().dropna() < 0).all()
+    # the same number through hitgeom.measure's tissue path
+    from hitgeom.sim.initial import assign_types, random_points
+
+    rng = np.random.default_rng([512, 0])
+    p, box = random_points(512, rng)
+    types = assign_types(p, box, "slab", rng)
+    tissue = measure.Tissue.from_tessellation(tessellate(p, box), types)
+    assert measure.demixing(tissue)["demixing"].mean() == pytest.approx(t["dp"].iloc[1], rel=1e-12)
+
+
+def test_dp_scaling_tells_the_two_forms_apart():
+    n = np.array([64, 216, 512, 1000, 4096], float)
+    synthetic = pd.DataFrame({"n": n, "dp": 1.0 - 2.5 * n ** (-1 / 3)})
+    fit = dp_scaling(synthetic).set_index("x")
+    assert fit.loc["N^(-1/3)", "r2"] == pytest.approx(1.0)
+    assert fit.loc["N^(-1/3)", "slope"] == pytest.approx(-2.5) and fit.loc["N^(-1/3)", "intercept"] == pytest.approx(1.0)
+    assert fit.loc["N^(1/3)", "r2"] < 0.95
+
+
+def test_self_diffusion_time_of_a_linear_msd():
+    log = pd.DataFrame({"time": np.linspace(0, 100, 11), "msd": 6 * 0.002 * np.linspace(0, 100, 11)})
+    assert self_diffusion_time(log) == pytest.approx(1 / (6 * 0.002))
+
+
+@pytest.mark.slow
+def test_a_short_sorting_run_starts_mixed(tmp_path):
+    log = sorting_run(0.5, n=64, steps=200, log_every=50, run_dir=tmp_path / "run")
+    assert abs(log["demixing"].iloc[0]) < 0.25
+    assert {"t_over_tau", "tau_s", "sigma"} <= set(log.columns) and len(log) == 5
