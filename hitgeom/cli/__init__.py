@@ -16,7 +16,8 @@ import sys
 from .._version import __version__
 
 #: subcommand modules, in the order ``hitgeom --help`` lists them
-COMMANDS = ("info", "estimate", "measure", "simulate", "minimize", "calibrate", "rasterize", "export", "render")
+COMMANDS = ("info", "estimate", "measure", "simulate", "minimize", "calibrate", "rasterize", "export", "render",
+            "paper")
 
 
 def build_parser() -> argparse.ArgumentParser:

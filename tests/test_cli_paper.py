@@ -1,0 +1,43 @@
+"""``hitgeom paper RESULT``: tables and figures written, bad names refused."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from hitgeom.cli import main
+
+
+def test_prisms_and_nine_cell(tmp_path, capsys):
+    assert main(["paper", "prisms", "-o", str(tmp_path), "--quick"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    counts = pd.read_csv(out["counts"])
+    assert counts.set_index(["direction", "epsilon"])["new_facets"].to_dict() == {
+        ("parallel", 1e-3): 8, ("parallel", 1e-2): 8, ("perpendicular", 1e-3): 6, ("perpendicular", 1e-2): 6}
+    assert main(["paper", "nine-cell", "-o", str(tmp_path)]) == 0
+    t = pd.read_csv(tmp_path / "nine_cell.csv")
+    small = t[(t["epsilon"] == t["epsilon"].min()) & (t["gamma0"] == 1.0)]
+    # the cusp: E - 3 gamma0 ~ gamma0 (sqrt 2 - 1) epsilon at small epsilon
+    assert (small["change"] / (small["gamma0"] * small["epsilon"])).to_numpy() == pytest.approx(2**0.5 - 1, rel=1e-3)
+
+
+def test_bilayer_and_dp_max_quick(tmp_path, capsys):
+    assert main(["paper", "bilayer", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    assert main(["paper", "dp-max", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    fit = pd.read_csv(tmp_path / "dp_max_fit.csv").set_index("x")
+    assert fit.loc["N^(-1/3)", "r2"] > fit.loc["N^(1/3)", "r2"]
+    for f in ("rose.png", "registry_map.png", "facet_areas.png", "dp_max.png"):
+        assert (tmp_path / f).stat().st_size > 5000
+
+
+@pytest.mark.slow
+def test_restoring_quick(tmp_path):
+    assert main(["paper", "restoring", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    m = pd.read_csv(tmp_path / "restoring_minimisations.csv")
+    assert len(m) == 1 and {"converged", "max_force"} <= set(m.columns)
+    assert len(pd.read_csv(tmp_path / "restoring_scaling.csv")) == 3
+
+
+def test_unknown_result_is_refused(tmp_path, capsys):
+    assert main(["paper", "figure-9", "-o", str(tmp_path)]) == 2
+    assert "invalid choice" in capsys.readouterr().err
