@@ -43,6 +43,20 @@ Two variants:
   cells' y and z, all other cells' x, y, z) is relaxed by L-BFGS from the rigid configuration.
   Holding the string below is what makes the offset a constraint at all: with it free, the rest
   of the crystal would simply translate along with the string.
+
+Notes
+-----
+- The strip area (facets with the string below only) *grows* with R in the rigid slide
+  (2.06 -> 2.38 for a string of 2 at R = 0 -> 1): straight across, the partner is only a/2
+  away. The sliding string's whole heterotypic area ("interface") *shrinks* (4.52 -> 3.71):
+  the hexagons with the neighbouring rows close. The paper reports a shared area decreasing
+  with R, so ``tension="interface"`` (or "all") is the variant comparable to it.
+- ``relax="full"`` with strip-only tension is ill-posed: the relaxation lowers sigma * A by
+  moving neighbours (or, with ``free_string``, the string itself) between the two strings,
+  down to A ~ 0, and with tension on all facets (``tension="all"``) the whole interface
+  restructures at sigma ~ 3. ``relax="shape"`` (environment relaxed at zero tension) is the
+  well-posed relaxed variant; its relaxed environment jumps to a different structure close to
+  R = 1 (between R = 0.96 and 0.98 with the defaults), which appears as a cusp at R = 1.
 """
 
 from __future__ import annotations

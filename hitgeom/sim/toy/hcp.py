@@ -18,9 +18,8 @@ The upper layer is slid rigidly in the plane along the straight path from the HC
 (each upper cell above the centre of a triangle of the lower layer, the "hollow" site; R = 0) to
 the stacked position (straight above a lower cell, the "atop" site; R = 1). R = 1 - d / l0 with
 d the in-plane distance between an upper cell and its partner (the lower-layer cell sharing its
-largest facet) and l0 = a / sqrt3 = 0.6204, the in-plane offset in HCP stacking (the lattice
-spacing projected... as for the BCC toy, the lengthscale that makes the two lattice positions
-R = 0 and R = 1). Any other in-plane offsets (a 2D scan, see :func:`wedge_offsets`) can be given.
+largest facet) and l0 = a / sqrt3 = 0.6204, the in-plane offset in HCP stacking (as for the
+BCC toy, the lattice lengthscale that makes the two lattice positions R = 0 and R = 1). Any other in-plane offsets (a 2D scan, see :func:`wedge_offsets`) can be given.
 
 Energy
 ------
