@@ -41,3 +41,19 @@ def test_restoring_quick(tmp_path):
 def test_unknown_result_is_refused(tmp_path, capsys):
     assert main(["paper", "figure-9", "-o", str(tmp_path)]) == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_bcc_quick(tmp_path):
+    assert main(["paper", "bcc", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    g = pd.read_csv(tmp_path / "bcc_ground_state.csv")
+    inter = g[g["tension"] == "interface"].sort_values("sigma")
+    # the ground state leaves the BCC stacking with tension and registers fully at the largest
+    assert inter["registry"].iloc[0] == pytest.approx(0.0) and inter["registry"].iloc[-1] == pytest.approx(1.0)
+    assert inter["registry"].is_monotonic_increasing
+
+
+@pytest.mark.slow
+def test_hcp_quick(tmp_path):
+    assert main(["paper", "hcp", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    g = pd.read_csv(tmp_path / "hcp_ground_state.csv")
+    assert g.sort_values("sigma")["registry"].iloc[-1] == pytest.approx(1.0)

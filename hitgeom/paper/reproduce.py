@@ -153,8 +153,72 @@ def nine_cell(outdir: Path, **_) -> dict:
     return {"table": _csv(t, outdir / "nine_cell.csv"), "figure": _png(fig, outdir / "nine_cell.png")}
 
 
+def bcc(outdir: Path, *, quick=False, **_) -> dict:
+    """The BCC toy (paper figure "bcc_panel"): rigid string slides, tension on the strip between
+    the two strings and on all the sliding string's heterotypic facets."""
+    from ..sim.toy import bcc as toy
+
+    plt = _agg()
+    registry = np.linspace(0.0, 1.0, 21 if quick else 81)
+    sigmas = np.concatenate([[0.001, 0.25, 0.5, 0.75], np.arange(1.0, 4.0001, 0.25)])
+    scans, ground, minima, crit = [], [], [], []
+    for tension in ("strip", "interface"):
+        sc = toy.bcc_string_scan(0.0, registry, tension=tension)
+        gs = toy.ground_state_registry(sigmas, scan=sc)
+        scans.append(sc.assign(tension=tension))
+        ground.append(gs.assign(tension=tension))
+        minima.append(gs.attrs["minima"].assign(tension=tension))
+        crit.append({"tension": tension, "sigma_c": gs.attrs.get("sigma_c", np.nan)})
+    scans, ground = pd.concat(scans, ignore_index=True), pd.concat(ground, ignore_index=True)
+    fig, axes = plt.subplots(1, 3, figsize=(12.5, 3.4))
+    for tension, g in scans.groupby("tension"):
+        axes[0].plot(g["registry"], g["shared_area"], label=f"tension on {tension}")
+    axes[0].set_xlabel("registry R")
+    axes[0].set_ylabel("shared area (l0^2)")
+    axes[0].legend(fontsize=8)
+    g = scans[scans["tension"] == "interface"]
+    cmap = plt.get_cmap("cool")
+    for k, sg in enumerate(np.arange(1.0, 4.0001, 0.25)):
+        e = g["shape_energy"] + sg * g["shared_area"]
+        axes[1].plot(g["registry"], e - e.iloc[0], color=cmap(k / 12))
+    axes[1].set_xlabel("registry R")
+    axes[1].set_ylabel("E(R) - E(0), sigma 1 ... 4")
+    for tension, gg in ground.groupby("tension"):
+        axes[2].plot(gg["sigma"], gg["registry"], "o-", ms=3, label=f"tension on {tension}")
+    axes[2].set_xlabel("sigma")
+    axes[2].set_ylabel("ground-state R")
+    axes[2].legend(fontsize=8)
+    fig.tight_layout()
+    return {"scans": _csv(scans, outdir / "bcc_scans.csv"), "ground": _csv(ground, outdir / "bcc_ground_state.csv"),
+            "minima": _csv(pd.concat(minima, ignore_index=True), outdir / "bcc_minima.csv"),
+            "sigma_c": _csv(pd.DataFrame(crit), outdir / "bcc_sigma_c.csv"), "figure": _png(fig, outdir / "bcc.png")}
+
+
+def hcp(outdir: Path, *, quick=False, **_) -> dict:
+    """The HCP toy (paper figures "hcp_trial", "hcp_extra"): ground-state registry versus sigma
+    for s0 = 5.4 ... 5.7."""
+    from ..sim.toy import hcp_ground_state_registry
+
+    plt = _agg()
+    sigmas = [0.001, 0.003, 0.01, 0.031, 0.1, 0.31, 1.0, 3.0]
+    kw = {"s0s": (5.5,), "registry": np.linspace(0.0, 1.0, 3), "max_eval": 60} if quick else {}
+    gs = hcp_ground_state_registry(sigmas=sigmas, **kw)
+    fig, ax = plt.subplots(figsize=(4.8, 3.4))
+    for s0, g in gs.groupby("s0"):
+        ax.semilogx(g["sigma"], g["registry"], "h-", label=f"s0 = {s0:g}")
+    ax.set_xlabel("sigma")
+    ax.set_ylabel("ground-state R")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = {"ground": _csv(gs, outdir / "hcp_ground_state.csv"), "figure": _png(fig, outdir / "hcp.png")}
+    if "scans" in gs.attrs:
+        out["scans"] = _csv(gs.attrs["scans"], outdir / "hcp_scans.csv")
+    return out
+
+
 #: result name -> function(outdir, quick=..., table=..., progress=...)
-RESULTS = {"bilayer": bilayer, "dp-max": dp_max, "restoring": restoring, "prisms": prisms, "nine-cell": nine_cell}
+RESULTS = {"bilayer": bilayer, "dp-max": dp_max, "restoring": restoring, "prisms": prisms, "nine-cell": nine_cell,
+           "bcc": bcc, "hcp": hcp}
 
 
 def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: bool = False) -> dict:
