@@ -94,7 +94,7 @@ def restoring(outdir: Path, *, quick=False, table=None, progress=False, **_) -> 
 
     plt = _agg()
     res = bulk_restoring_study(table, s0=5.5, sigma=(0.3,) if quick else (0.2, 0.3),
-                               max_snapshots=1 if quick else 2, max_iter=50 if quick else 20_000,
+                               max_snapshots=1, max_iter=50 if quick else 5000,
                                n_cells=3 if quick else 20, epsilons=EPSILONS[::4] if quick else EPSILONS,
                                progress=progress)
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.3))
