@@ -11,10 +11,6 @@ from .bilayer import nearest, sin_theta_reference
 
 
 def _plt(path):
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     return plt

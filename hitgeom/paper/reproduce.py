@@ -31,9 +31,8 @@ def _png(fig, path: Path) -> Path:
 
 
 def _agg():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    # no backend switch: headless matplotlib falls back to Agg by itself, and a notebook keeps
+    # its inline backend for what it draws afterwards
     import matplotlib.pyplot as plt
 
     return plt
