@@ -157,6 +157,18 @@ def relax_constrained(points, box, free, a_mask, b_mask, *, s0: float, sigma: fl
                        n_evaluations=best["n"], message=message)
 
 
+def relax_variant(points, box, free, a_mask, b_mask, relax, *, s0: float, sigma: float, kv: float,
+                  ftol: float, max_eval: int):
+    """The toy models' relaxation variants at one imposed offset: ``relax`` False (rigid: the
+    points as given), "shape" (free coordinates relaxed at zero tension) or "full" (with the
+    tension). Returns (points, dict of max_force, converged, n_evaluations)."""
+    if not relax:
+        return points, {"max_force": np.nan, "converged": True, "n_evaluations": 0}
+    res = relax_constrained(points, box, free, a_mask, b_mask, s0=s0, sigma=sigma if relax == "full" else 0.0,
+                            kv=kv, ftol=ftol, max_eval=max_eval)
+    return res.points, {"max_force": res.max_force, "converged": res.converged, "n_evaluations": res.n_evaluations}
+
+
 # -------------------------------------------------------------------------------- registry
 def partner_registry(tess, a_idx, b_mask, l0: float, normal=(0.0, 0.0, 1.0)):
     """Registry of each cell of group a with its partner in group b.

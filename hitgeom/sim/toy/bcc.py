@@ -71,7 +71,7 @@ from ._registry_scan import (
     first_jump,
     ground_states,
     partner_registry,
-    relax_constrained,
+    relax_variant,
     strip_energy,
 )
 
@@ -238,16 +238,10 @@ def bcc_string_scan(sigma: float = 1.0, registry=None, *, relax=False, s0: float
         p = p_lat.copy()
         p[setup["string"], 0] -= r * l0
         folded = float(np.abs(((r + 1.0) % 2.0) - 1.0))  # even about 0 and 1, period 2
-        extra = {}
-        if relax:
-            res = relax_constrained(p, box, free, a_mask, b_mask, s0=s0,
-                                    sigma=sigma if relax == "full" else 0.0, kv=kv, ftol=ftol,
-                                    max_eval=max_eval)
-            p = res.points
-            extra = {"max_force": res.max_force, "converged": res.converged,
-                     "n_evaluations": res.n_evaluations}
+        p, extra = relax_variant(p, box, free, a_mask, b_mask, relax, s0=s0, sigma=sigma, kv=kv, ftol=ftol,
+                                 max_eval=max_eval)
         row = _row(setup, p, sigma, s0, kv, folded, float(r), tension)
-        row.update(extra, relax=relax or "rigid")
+        row.update(extra if relax else {}, relax=relax or "rigid")
         rows.append(row)
     return pd.DataFrame(rows)
 

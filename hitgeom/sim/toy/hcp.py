@@ -44,6 +44,7 @@ from ._registry_scan import (
     ground_states,
     partner_registry,
     relax_constrained,
+    relax_variant,
     strip_energy,
 )
 
@@ -209,14 +210,8 @@ def hcp_layer_scan(sigma: float = 0.1, registry=None, *, s0: float = 5.5, offset
     for off in offsets:
         p = start.copy()
         p[setup["upper"], :2] = (lattice_upper + off) % box[:2]
-        extra = {"max_force": np.nan, "converged": True, "n_evaluations": 0}
-        if relax:
-            res = relax_constrained(p, box, free, a_mask, b_mask, s0=s0,
-                                    sigma=sigma if relax == "full" else 0.0, kv=kv, ftol=ftol,
-                                    max_eval=max_eval)
-            p = res.points
-            extra = {"max_force": res.max_force, "converged": res.converged,
-                     "n_evaluations": res.n_evaluations}
+        p, extra = relax_variant(p, box, free, a_mask, b_mask, relax, s0=s0, sigma=sigma, kv=kv, ftol=ftol,
+                                 max_eval=max_eval)
         r = strip_energy(p, box, a_mask, b_mask, s0=s0, sigma=sigma, kv=kv, group=layers)
         R, _ = partner_registry(r.tess, setup["upper"], b_mask, L0)
         row = {"registry": float(1.0 - np.linalg.norm(off) / L0),
