@@ -140,8 +140,10 @@ class CalibrationModel:
             mean = agg[f"{k}_mean"].to_numpy(float).reshape(shape)
             std = agg[f"{k}_std"].to_numpy(float).reshape(shape)
             sem = agg[f"{k}_sem"].to_numpy(float).reshape(shape)
-            if ratio is not None and f"{k}_within" in agg:
-                within = agg[f"{k}_within"].to_numpy(float).reshape(shape)
+            if ratio is not None:
+                # tables written before the within-run spread was stored: with one run per point
+                # the snapshot spread is the within-run spread
+                within = agg[f"{k}_within"].to_numpy(float).reshape(shape) if f"{k}_within" in agg else std
                 within = np.where(np.isfinite(within), within, std)
                 lam = ratio[j]
                 std = within * np.sqrt(1.0 + lam)
