@@ -56,7 +56,8 @@ def _calibration() -> dict:
         return {"path": str(path), "error": str(exc)}
     return {"path": str(path), "runs": int(len(t.runs)), "s0": [float(v) for v in t.s0_grid],
             "sigma": [float(v) for v in t.sigma_grid], "n": sorted(int(v) for v in t.runs["n"].unique()),
-            "cpu_hours": round(float(t.meta.get("cpu_hours", 0.0)), 2)}
+            "cpu_hours": round(float(t.meta.get("cpu_hours", 0.0)), 2),
+            "replicated_points": int((t.aggregate["n_runs"] > 1).sum()) if "n_runs" in t.aggregate else 0}
 
 
 def _threading_layer() -> str:
@@ -94,7 +95,7 @@ def run(args) -> int:
         print(f"calibration table: unreadable ({cal['error']})")
     else:
         print(f"calibration table: {cal['runs']} runs, N = {cal['n']}, s0 {cal['s0']}, sigma {cal['sigma']} "
-              f"({cal['cpu_hours']} CPU-hours)")
+              f"({cal['cpu_hours']} CPU-hours; {cal['replicated_points']} grid points with replicate runs)")
     print("bundled data:")
     for name, d in report["bundled_data"].items():
         state = f"{d['bytes']} bytes" if d["exists"] else "MISSING"
