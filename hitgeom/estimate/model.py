@@ -66,8 +66,9 @@ class CalibrationModel:
         s0 rows of the table left out because some sigma has no run yet.
     interp_sd : ndarray
         (K,) interpolation error per signature: half the root-mean-square leave-one-out error
-        of the PCHIP interpolant along sigma over the grid's interior points (the left-out point
-        doubles the spacing there, so half of it is a conservative guess for the real grid).
+        of the PCHIP interpolant over the grid's interior points, along sigma and along s0
+        added in quadrature (the left-out point doubles the spacing there, so half of it is a
+        conservative guess for the real grid).
     between_ratio : ndarray or None
         (K,) variance between independent runs at one grid point over the snapshot variance
         inside a run (:func:`~hitgeom.calibrate.table.between_run_ratio`), pooled over the
@@ -154,7 +155,10 @@ class CalibrationModel:
             floor = 1e-6 * max(1.0, float(np.nanmax(np.abs(mean))))
             std = np.where(np.isfinite(std) & (std > floor), std, np.nanmax(std) if np.isfinite(std).any() else floor)
             sem = np.where(np.isfinite(sem) & (sem > 0), sem, std)
-            interp.append(_loo_rms(ug, mean) / 2.0)
+            # along sigma and along s0 (the rows straddle the rigidity transition, s0* ~ 5.41,
+            # where the signatures bend most): both halved (leaving a point out doubles the spacing)
+            along_s0 = _loo_rms(s0g, mean.T) if len(s0g) > 2 else 0.0
+            interp.append(np.hypot(_loo_rms(ug, mean), along_s0) / 2.0)
             out["mean"].append(_interp2(s0g, ug, mean, s0f, uf))
             out["std"].append(np.exp(_interp2(s0g, ug, np.log(std), s0f, uf)))
             out["sem"].append(np.exp(_interp2(s0g, ug, np.log(sem), s0f, uf)))
