@@ -65,8 +65,8 @@ def snapshot_files(table_dir=None, *, s0=None, sigma=None) -> pd.DataFrame:
     Raises
     ------
     FileNotFoundError
-        If the table keeps no snapshots (they live in the git repository, not in the installed
-        wheel; ``hitgeom calibrate ... -o DIR`` writes them for a table of one's own).
+        If the table keeps no snapshots (the shipped table carries them, 17 kB per state;
+        ``hitgeom calibrate ... -o DIR`` writes them for a table of one's own).
     """
     path, table = _table(table_dir)
     runs = table.runs
@@ -82,7 +82,7 @@ def snapshot_files(table_dir=None, *, s0=None, sigma=None) -> pd.DataFrame:
     if not rows:
         raise FileNotFoundError(
             f"no stored snapshots under {path / 'work'} for the requested runs: use a table made by "
-            "'hitgeom calibrate' (the shipped one's snapshots are in the source repository)")
+            "'hitgeom calibrate', which keeps them in TABLE/work/")
     return pd.DataFrame(rows)
 
 
