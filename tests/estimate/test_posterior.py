@@ -133,3 +133,19 @@ def test_a_bound_below_the_smallest_calibrated_tension_is_below_detection(model)
     assert rejected_zero >= 1
     r = infer(model, *syn.draw(rng, 5.5, 0.3, 2000), 2000)
     assert r.sigma["upper95"] > 0.03 and not r.sigma["below_detection"]
+
+
+def test_interpolation_error_counts_a_bend_along_s0():
+    """Curves linear in s0 interpolate exactly across rows; a row that bends away (as the
+    signatures do across the rigidity transition) raises that signature's interpolation error
+    and only that one."""
+    t = syn.table()
+    base = CalibrationModel.from_table(t, syn.NAMES).interp_sd
+    bent = syn.table()
+    row = bent.aggregate["s0"] == 5.4
+    bent.aggregate.loc[row, "b_mean"] += 0.05
+    m = CalibrationModel.from_table(bent, syn.NAMES)
+    k = syn.NAMES.index("b")
+    assert m.interp_sd[k] > base[k] + 0.01
+    others = [j for j in range(len(syn.NAMES)) if j != k]
+    np.testing.assert_allclose(m.interp_sd[others], base[others])
