@@ -57,3 +57,13 @@ def test_hcp_quick(tmp_path):
     assert main(["paper", "hcp", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
     g = pd.read_csv(tmp_path / "hcp_ground_state.csv")
     assert g.sort_values("sigma")["registry"].iloc[-1] == pytest.approx(1.0)
+
+
+def test_a_table_without_snapshots_is_refused_in_one_line(tmp_path, capsys):
+    from hitgeom.calibrate.table import CalibrationTable, default_table_path
+
+    CalibrationTable.load(default_table_path()).save(tmp_path / "table")
+    assert main(["paper", "bilayer", "-o", str(tmp_path / "out"), "--calibration", str(tmp_path / "table"),
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no stored snapshots" in err and len(err.splitlines()) == 1

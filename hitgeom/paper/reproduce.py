@@ -97,8 +97,9 @@ def restoring(outdir: Path, *, quick=False, table=None, progress=False, **_) -> 
                                n_cells=3 if quick else 20, epsilons=EPSILONS[::4] if quick else EPSILONS,
                                progress=progress)
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.3))
+    kinds = res["scaling"].set_index(["run_id", "snapshot", "cell"])["kind"]
     for (key, g) in res["forces"].groupby(["run_id", "snapshot", "cell"]):
-        kind = res["scaling"].set_index(["run_id", "snapshot", "cell"]).loc[key, "kind"]
+        kind = kinds.loc[key]
         colour = {"cusp": "C3", "hookean": "C0"}.get(kind, "0.6")
         g = g.sort_values("epsilon")
         axes[0].loglog(g["epsilon"], np.abs(g["force"]), color=colour, lw=0.8, alpha=0.7)
