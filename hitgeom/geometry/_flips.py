@@ -1,10 +1,11 @@
 """Repair of a Delaunay triangulation whose points have moved, by bistellar flips (numba).
 
-After a small move every tetrahedron keeps its orientation (else the repair gives up and the
-caller rebuilds); the faces that violate the empty-circumsphere condition are flipped away:
-2-3 where the segment between the two apices crosses the shared face, 3-2 where it passes beside
-an edge of degree three. A coplanar (4-4) or otherwise stuck configuration makes the repair give
-up. Tetrahedra on the super-vertices (indices < 4) are left as they are: only the region around
+The faces that violate the empty-circumsphere condition are flipped away: 2-3 where the
+segment between the two apices crosses the shared face, 3-2 where it passes beside an edge of
+degree three. Where that cannot work — a tetrahedron turned inside out or flat by the move, a
+degenerate flip, faces left violated that no 2-3 / 3-2 flip removes (a 4-4 configuration, an
+edge of degree > 3) — the repair stops and names the damaged tetrahedra, which the caller
+re-triangulates locally (:mod:`._local`) before flipping on from there. Tetrahedra on the super-vertices (indices < 4) are left as they are: only the region around
 the real points has to be Delaunay, which the caller verifies.
 
 Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
@@ -20,7 +21,6 @@ from ._bowyer_watson import move_tet as _move_tet
 from ._bowyer_watson import relink as _relink
 
 OK = 0
-FAIL_INVERTED = 1
 FAIL_DEGENERATE = 2
 FAIL_STUCK = 3
 FAIL_CAPACITY = 4
@@ -49,7 +49,7 @@ def _opposite(S, NB, t, k):
 @njit(cache=True, inline="always")
 def _violates(V, S, NB, C, R2, t, k):
     n, j, b = _opposite(S, NB, t, k)
-    if n < 0 or not _real(S, t) or not _real(S, n):
+    if n < 0 or R2[t] < 0.0 or R2[n] < 0.0:
         return False
     d = (V[b, 0] - C[t, 0]) ** 2 + (V[b, 1] - C[t, 1]) ** 2 + (V[b, 2] - C[t, 2]) ** 2
     return d < R2[t] * (1.0 - _INSPHERE_RTOL)
@@ -75,25 +75,51 @@ def _set_tet(V, S, NB, T, v0, v1, v2, v3, n0, n1, n2, n3):
 
 
 @njit(cache=True)
-def repair(V, S, NB, C, R2, n_tets, max_flips):
+def _pair(a, b):
+    out = np.empty(2, dtype=np.int64)
+    out[0] = a
+    out[1] = b
+    return out
+
+
+@njit(cache=True)
+def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     """Make the triangulation of the moved points ``V`` Delaunay again around the real points.
 
-    Returns ``(status, n_tets, n_flips)``; on a non-OK status the arrays must be rebuilt.
+    ``start`` lists the tetrahedra whose faces may be violated (those of a region just
+    re-triangulated, whose circumspheres are stored); empty means every tetrahedron: all
+    circumspheres are recomputed first.
+
+    Inverted or flat tetrahedra (found by the first pass) are left as they are, with all their
+    faces, while everything else is flipped Delaunay; then they are reported.
+
+    Returns ``(status, n_tets, n_flips, damaged)``. On a non-OK status ``damaged`` lists the
+    tetrahedra where the repair gave up (inverted or flat ones, a degenerate flip, or faces no
+    flip removes), for a local re-triangulation; the arrays are still a triangulation
+    (combinatorially), or must be rebuilt when ``damaged`` is empty.
     """
     cap = S.shape[0]
-    for t in range(n_tets):
-        # _circumsphere fails exactly on inverted or flat tetrahedra
-        if not _circumsphere(V, S, C, R2, t) and _real(S, t):
-            o = _orient(V, S[t, 0], S[t, 1], S[t, 2], S[t, 3])
-            return (FAIL_INVERTED if o <= 0.0 else FAIL_DEGENERATE), n_tets, 0
+    none = np.empty(0, dtype=np.int64)
     stack = np.empty(4 * n_tets + 64, dtype=np.int64)
     top = 0
-    for t in range(n_tets):
-        for k in range(4):
-            if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):  # each face once
+    n_bad = 0
+    if start.shape[0] == 0:
+        for t in range(n_tets):
+            # _circumsphere fails (R2 = -1) exactly on inverted or flat tetrahedra: they are
+            # left alone (no face of theirs is flipped) and re-triangulated by the caller
+            if not _circumsphere(V, S, C, R2, t):
+                n_bad += 1
+        for t in range(n_tets):
+            for k in range(4):
+                if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):  # each face once
+                    stack[top] = t
+                    top += 1
+                    break
+    else:
+        for t in start:
+            if t < n_tets:
                 stack[top] = t
                 top += 1
-                break
     flips = 0
     skipped = 0
     f = np.empty(3, dtype=np.int64)
@@ -116,11 +142,11 @@ def repair(V, S, NB, C, R2, n_tets, max_flips):
             o1 = _orient(V, f[1], f[2], a, b)
             o2 = _orient(V, f[2], f[0], a, b)
             if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
-                return FAIL_DEGENERATE, n_tets, flips
+                return FAIL_DEGENERATE, n_tets, flips, _pair(t, n)
             if (o0 > 0) == (o1 > 0) == (o2 > 0):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
-                    return FAIL_CAPACITY, n_tets, flips
+                    return FAIL_CAPACITY, n_tets, flips, none
                 ext_a = np.empty(3, dtype=np.int64)  # neighbours of n opposite f[i] (faces with b)
                 ext_b = np.empty(3, dtype=np.int64)  # neighbours of t opposite f[i] (faces with a)
                 for i in range(3):
@@ -141,7 +167,7 @@ def repair(V, S, NB, C, R2, n_tets, max_flips):
                     _relink(NB, ext_a[(i + 2) % 3], n, ids[i])
                 for i in range(3):
                     if not _circumsphere(V, S, C, R2, ids[i]):
-                        return FAIL_DEGENERATE, n_tets, flips
+                        return FAIL_DEGENERATE, n_tets, flips, np.array([T0, T1, T2])
                     stack[top] = ids[i]
                     top += 1
                 flips += 1
@@ -181,8 +207,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips):
             _relink(NB, t_p1, t, B)
             _relink(NB, n_p1, n, B)
             _relink(NB, m_p1, m, B)
-            if not _circumsphere(V, S, C, R2, A) or not _circumsphere(V, S, C, R2, B):
-                return FAIL_DEGENERATE, n_tets, flips
+            okA = _circumsphere(V, S, C, R2, A)
+            okB = _circumsphere(V, S, C, R2, B)
             # m's slot is free: fill it with the last tetrahedron
             last = n_tets - 1
             if m != last:
@@ -193,18 +219,41 @@ def repair(V, S, NB, C, R2, n_tets, max_flips):
             n_tets -= 1
             A2 = m if A == last else A
             B2 = m if B == last else B
+            if not (okA and okB):
+                return FAIL_DEGENERATE, n_tets, flips, _pair(A2, B2)
             stack[top] = A2
             stack[top + 1] = B2
             top += 2
             flips += 1
             break
         if flips > max_flips:
-            return FAIL_STUCK, n_tets, flips
-    # nothing may be left violated (only faces passed over as unflippable can be)
-    if skipped == 0:
-        return OK, n_tets, flips
+            return FAIL_STUCK, n_tets, flips, none
+    # nothing may be left violated (only faces passed over as unflippable can be), and no
+    # tetrahedron inverted or flat
+    if skipped == 0 and n_bad == 0:
+        return OK, n_tets, flips, none
+    out = np.empty(2 * skipped + n_bad + 64, dtype=np.int64)
+    n_out = 0
     for t in range(n_tets):
+        if R2[t] < 0.0:
+            if n_out + 1 > out.shape[0]:
+                grown = np.empty(2 * out.shape[0], dtype=np.int64)
+                grown[:n_out] = out[:n_out]
+                out = grown
+            out[n_out] = t
+            n_out += 1
+            continue
+        if skipped == 0:
+            continue
         for k in range(4):
             if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):
-                return FAIL_STUCK, n_tets, flips
-    return OK, n_tets, flips
+                if n_out + 2 > out.shape[0]:
+                    grown = np.empty(2 * out.shape[0], dtype=np.int64)
+                    grown[:n_out] = out[:n_out]
+                    out = grown
+                out[n_out] = t
+                out[n_out + 1] = NB[t, k]
+                n_out += 2
+    if n_out:
+        return FAIL_STUCK, n_tets, flips, out[:n_out].copy()
+    return OK, n_tets, flips, none

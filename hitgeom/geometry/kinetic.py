@@ -2,10 +2,11 @@
 
 :class:`KineticTriangulation` holds the live Bowyer-Watson state of the extended (imaged) point
 set. For new positions it moves every image with its original, repairs the triangulation with
-bistellar flips (:mod:`._flips`), inserts images that have become Delaunay neighbours, and
-verifies the result with the same circumsphere search as a fresh build (present and absent
-points of the periodic set alike). Whatever fails — an inverted tetrahedron, a degenerate or
-stuck flip, a point that moved further than the image padding allows — triggers a full
+bistellar flips (:mod:`._flips`), re-triangulates the regions that flips cannot mend (an
+inverted sliver, a stuck face: :mod:`._local`), inserts images that have become Delaunay
+neighbours, and verifies the result with the same circumsphere search as a fresh build (present
+and absent points of the periodic set alike). Whatever still fails — a local re-triangulation
+that does not fit, a point that moved further than the image padding allows — triggers a full
 rebuild, so the result is always the triangulation a fresh build would give.
 """
 
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _flips as FL
+from . import _local as LR
 from ._triangulate import (Triangulation, build_bowyer_watson, check_state, insert_images, triangulate,
                            triangulation_of)
 from ._validate import as_points, wrap
@@ -21,8 +23,8 @@ from .tessellation import Tessellation
 
 #: points may drift this many mean spacings from where the last rebuild put them
 DRIFT_LIMIT = 1.0
-#: a move that would invert a tetrahedron is halved at most this many times
-MAX_HALVINGS = 5
+#: damaged regions re-triangulated per step at most (each followed by more flips)
+MAX_LOCAL = 16
 #: after k repairs in a row failed, the next 2^(k-1) - 1 steps (at most this many) rebuild
 #: without trying: where repairs keep failing (slivers at a tense interface) the engine costs
 #: what a fresh build costs instead of a failed repair plus a fresh build
@@ -40,10 +42,12 @@ class KineticTriangulation:
     ----------
     counters : dict
         ``steps``, ``flips`` (total), ``inserted_images``, ``full_rebuilds`` (the first build
-        included), ``qhull_rebuilds``, ``halvings`` (moves split to save a sliver).
+        included), ``qhull_rebuilds``, ``local_rebuilds`` (damaged regions re-triangulated).
     reasons : dict
-        Why repairs gave up: ``drift``, ``flips:1`` (inverted), ``flips:2`` (degenerate),
-        ``flips:3`` (stuck), ``check``, ``insert``, ``rounds``. Steps rebuilt without a try
+        Why repairs gave up: ``drift``, ``local:k`` (a local re-triangulation failed with
+        status k of :mod:`._local`), ``flips:3`` / ``flips:4`` (stuck or out of capacity
+        without a region to re-triangulate), ``local-rounds``, ``check``, ``insert``,
+        ``rounds``. Steps rebuilt without a try
         (back-off after repeated failures, see ``MAX_BACKOFF``) count as ``skipped``.
     last_flips : int
         Flips of the last call.
@@ -64,7 +68,7 @@ class KineticTriangulation:
         self.box = np.asarray(box, float).reshape(3)
         self.state = None
         self.counters = {"steps": 0, "flips": 0, "inserted_images": 0, "full_rebuilds": 0, "qhull_rebuilds": 0,
-                         "halvings": 0}
+                         "local_rebuilds": 0}
         self.reasons = {}
         self.last_flips = 0
         self._streak = 0
@@ -106,10 +110,10 @@ class KineticTriangulation:
         drift = float(np.abs(self.X - self.X0).max())
         if drift > DRIFT_LIMIT * self.spacing:
             return self._why("drift")
-        target = self.X[st.idx] + st.shifts * box
-        status = self._move(st.V[4:].copy(), target, 0)
+        st.V[4:] = self.X[st.idx] + st.shifts * box
+        status = self._repair()
         if status != FL.OK:
-            return self._why(f"flips:{status}")
+            return self._why(status)
         # images are looked up by their shift relative to the wrapped originals
         w = np.floor(self.X / box).astype(np.int64)
         xw = self.X - w * box
@@ -128,22 +132,30 @@ class KineticTriangulation:
             self.counters["inserted_images"] += len(rows)
         return self._why("rounds")
 
-    def _move(self, start, target, depth) -> int:
-        """Move the extended points from ``start`` (where the triangulation is valid) to
-        ``target`` and repair; a tetrahedron that would turn inside out on the way (a sliver
-        passing through flat) is met by halving the move, up to MAX_HALVINGS times."""
+    def _repair(self):
+        """Flip the moved triangulation Delaunay; where flips give up, re-triangulate the damaged
+        region and flip on from its tetrahedra. Returns FL.OK or why it failed (a string)."""
         st = self.state
-        st.V[4:] = target
-        status, st.n_tets, flips = FL.repair(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, 20 * len(self.X) + 1000)
-        self.last_flips += flips
-        self.counters["flips"] += flips
-        if status == FL.FAIL_INVERTED and depth < MAX_HALVINGS:
-            mid = 0.5 * (start + target)
-            status = self._move(start, mid, depth + 1)
+        start = np.empty(0, dtype=np.int64)
+        max_flips = 20 * len(self.X) + 1000
+        for _ in range(MAX_LOCAL):
+            status, st.n_tets, flips, damaged = FL.repair(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, max_flips,
+                                                          start)
+            self.last_flips += flips
+            self.counters["flips"] += flips
             if status == FL.OK:
-                self.counters["halvings"] += 1
-                status = self._move(mid, target, depth + 1)
-        return status
+                return FL.OK
+            if len(damaged) == 0:
+                return f"flips:{status}"
+            for rings in (1, 2):
+                local, n_tets, start = LR.retriangulate(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, damaged, rings)
+                if local == LR.OK:
+                    break
+            if local != LR.OK:
+                return f"local:{local}"
+            st.n_tets = n_tets
+            self.counters["local_rebuilds"] += 1
+        return "local-rounds"
 
     def _why(self, reason: str) -> bool:
         self.reasons[reason] = self.reasons.get(reason, 0) + 1

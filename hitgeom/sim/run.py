@@ -30,7 +30,8 @@ from .params import SimParams
 from .trajectory import append_frames, frame_of, truncate_frames
 
 LOG_COLUMNS = ["step", "time", "energy", "energy_per_cell", "mean_shape_index", "demixing",
-               "msd", "retessellations", "qhull_fallbacks", "flips", "full_rebuilds", "wall_time_s"]
+               "msd", "retessellations", "qhull_fallbacks", "flips", "local_rebuilds", "full_rebuilds",
+               "wall_time_s"]
 
 
 def _fmt(v) -> str:
@@ -118,11 +119,15 @@ class Simulation:
         if self._rows:
             log = self.outdir / "log.csv"
             new = not log.exists()
+            columns = LOG_COLUMNS
+            if not new:  # a log begun by an older version keeps its own columns
+                with open(log) as fh:
+                    columns = fh.readline().strip().split(",")
             with open(log, "a") as fh:
                 if new:
-                    fh.write(",".join(LOG_COLUMNS) + "\n")
+                    fh.write(",".join(columns) + "\n")
                 for row in self._rows:
-                    fh.write(",".join(_fmt(row[c]) for c in LOG_COLUMNS) + "\n")
+                    fh.write(",".join(_fmt(row[c]) if c in row else "" for c in columns) + "\n")
             self.counters["log_rows"] += len(self._rows)
             self._rows = []
         if self._frames:
@@ -169,7 +174,8 @@ class Simulation:
             "msd": mean_square_displacement(state.unwrapped, self.reference),
         }
         row.update({k: self.counters.get(k, 0) for k in ("retessellations", "qhull_fallbacks", "flips",
-                                                           "full_rebuilds", "wall_time_s")})
+                                                           "local_rebuilds", "full_rebuilds",
+                                                           "wall_time_s")})
         return row
 
     def _due(self, every: int, s: int) -> bool:
@@ -197,9 +203,12 @@ class Simulation:
                 if engine is not None and s % p.checkpoint_every == 0:
                     engine.reset()  # rebuild where a resumed run would: bit-for-bit resume
                 rebuilds = engine.counters["full_rebuilds"] if engine is not None else 0
+                local = engine.counters["local_rebuilds"] if engine is not None else 0
                 new, info = step(self.state, p, self.rng, engine)
                 if engine is not None:
                     self.counters["flips"] = self.counters.get("flips", 0) + engine.last_flips
+                    self.counters["local_rebuilds"] = (self.counters.get("local_rebuilds", 0)
+                                                       + engine.counters["local_rebuilds"] - local)
                     self.counters["full_rebuilds"] = (self.counters.get("full_rebuilds", 0)
                                                       + engine.counters["full_rebuilds"] - rebuilds)
                 elif info.tessellation is not None:

@@ -40,7 +40,28 @@ def test_dynamics_matches_fresh_builds_every_step(s0, sigma, initial):
         s, _ = step(s, p, rd, kt)
     c = kt.counters
     assert c["flips"] > 0
-    assert c["full_rebuilds"] < 0.5 * c["steps"]  # the repair does the work on most steps
+    # flips and local re-triangulations do the work: a full rebuild on at most 3 % of steps
+    # (the first build included; measured 1-2 of 150)
+    assert c["full_rebuilds"] <= 0.03 * c["steps"]
+
+
+def test_local_retriangulation_mends_what_flips_cannot():
+    """One point moved by a quarter spacing turns tetrahedra inside out: the damaged region is
+    re-triangulated locally (no full rebuild), and the result is that of a fresh build."""
+    points, box = data.random_points(200, seed=2)
+    rng = np.random.default_rng(1)
+    types = np.arange(200) % 2
+    local = full = 0
+    for _ in range(20):
+        kt = KineticTriangulation(box)
+        kt.tessellate(points)
+        q = points.copy()
+        q[rng.integers(200)] += 0.25 * rng.normal(size=3)
+        _compare(kt, np.mod(q, box), box, types)
+        local += kt.counters["local_rebuilds"]
+        full += kt.counters["full_rebuilds"] - 1
+    assert local >= 4  # measured 7 of 20 moves
+    assert full <= 2  # measured 1 (a region on the hull of the image shell)
 
 
 def test_from_a_lattice_and_with_large_moves():

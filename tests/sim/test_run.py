@@ -74,3 +74,17 @@ def test_log_columns(tmp_path):
             "wall_time_s"} <= set(log.columns)
     assert log["retessellations"].iloc[-1] == 10
     assert log["msd"].iloc[0] == 0.0
+
+
+def test_resume_keeps_the_columns_of_a_log_begun_by_an_older_version(tmp_path):
+    """A run started before a log column existed (``local_rebuilds``) resumes into a log that
+    still parses: new rows follow the old header."""
+    d = tmp_path / "r"
+    Simulation(P, d, progress=False).run(until=10)
+    old = pd.read_csv(d / "log.csv").drop(columns=["local_rebuilds"])
+    old.to_csv(d / "log.csv", index=False)
+    Simulation(None, d, resume=True, progress=False).run()
+    log = pd.read_csv(d / "log.csv")
+    assert "local_rebuilds" not in log.columns
+    assert log["step"].tolist() == [0, 5, 10, 15, 20, 25, 30]
+    assert log["retessellations"].notna().all()

@@ -1,0 +1,358 @@
+"""Local re-triangulation of a damaged region of a live triangulation (numba).
+
+Where flips cannot repair a moved triangulation — a tetrahedron that turned inside out (a
+sliver passing through flat) or a violated face that no 2-3 / 3-2 flip removes — the region
+around the damage is cut out and filled again with the Delaunay tetrahedra of its own vertices:
+
+1. the region R is the union of the stars of the damaged tetrahedra's vertices (``rings`` = 2
+   takes the stars of all vertices of that union), less the tetrahedra on super-vertices,
+   which stay outside like the rest;
+2. the Delaunay triangulation of R's vertices is built afresh (Bowyer-Watson);
+3. each boundary face of R (a face shared with a tetrahedron outside, which is intact) must be
+   a face of that triangulation; its tetrahedron on the inner side (opposite the outside
+   tetrahedron's apex) seeds a flood fill that never crosses a boundary face;
+4. the filled tetrahedra replace R's and are linked to the outside across the boundary.
+
+Anything that does not fit — a boundary face missing from the new triangulation, a flood that
+leaks out of the region, a vertex left out, a super-vertex in the region — reports failure
+before the arrays are touched, and the caller grows the region or rebuilds. A damaged
+tetrahedron on a super-vertex cannot be mended here (``FAIL_SUPER``). The new region is
+Delaunay inside; the faces on its boundary are left to the flip repair that follows.
+
+Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import _bowyer_watson as BW
+from ._bowyer_watson import _circumsphere, _orient
+
+OK = 0
+FAIL_SUPER = 1  # the region touches a super-vertex (the hull of the extended set)
+FAIL_BUILD = 2  # the local Bowyer-Watson failed
+FAIL_MATCH = 3  # a boundary face is not a face of the local triangulation (or on the wrong side)
+FAIL_LEAK = 4  # the flood from the boundary left the region
+FAIL_VERTEX = 5  # a vertex of the region is in no new tetrahedron
+FAIL_FLAT = 6  # a new tetrahedron is flat in the global coordinates
+FAIL_CAPACITY = 7
+
+#: largest region (tetrahedra) handled
+MAX_REGION = 20000
+
+
+@njit(cache=True)
+def _region(S, NB, n_tets, seeds, rings, vt, in_r, stamp, vmark):
+    """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array."""
+    R = np.empty(MAX_REGION, dtype=np.int64)
+    r = 0
+    verts = np.empty(4 * MAX_REGION, dtype=np.int64)
+    nv = 0
+    for s in seeds:
+        for x in range(4):
+            v = S[s, x]
+            if vmark[v] != stamp:
+                vmark[v] = stamp
+                verts[nv] = v
+                nv += 1
+    first = 0
+    queue = np.empty(MAX_REGION, dtype=np.int64)
+    for ring in range(rings):
+        stop = nv
+        for vi in range(first, stop):
+            v = verts[vi]
+            t0 = vt[v]
+            if t0 < 0:
+                return R[:0], -1
+            # the star of v: flood over the faces that contain v
+            head = 0
+            tail = 0
+            if in_r[t0] != stamp:
+                in_r[t0] = stamp
+                if r == MAX_REGION:
+                    return R[:0], -1
+                R[r] = t0
+                r += 1
+            queue[tail] = t0
+            tail += 1
+            while head < tail:
+                t = queue[head]
+                head += 1
+                for k in range(4):
+                    if S[t, k] == v:
+                        continue
+                    n = NB[t, k]
+                    if n < 0 or S[n, 0] < 4 or S[n, 1] < 4 or S[n, 2] < 4 or S[n, 3] < 4:
+                        continue  # tets on super-vertices stay outside the region
+                    has_v = False
+                    for y in range(4):
+                        if S[n, y] == v:
+                            has_v = True
+                    if not has_v:
+                        continue
+                    # visited in this star?
+                    dup = False
+                    for q in range(tail):
+                        if queue[q] == n:
+                            dup = True
+                            break
+                    if dup:
+                        continue
+                    if tail == MAX_REGION:
+                        return R[:0], -1
+                    queue[tail] = n
+                    tail += 1
+                    if in_r[n] != stamp:
+                        in_r[n] = stamp
+                        if r == MAX_REGION:
+                            return R[:0], -1
+                        R[r] = n
+                        r += 1
+        if ring + 1 < rings:
+            first = stop
+            for i in range(r):
+                t = R[i]
+                for x in range(4):
+                    v = S[t, x]
+                    if vmark[v] != stamp:
+                        vmark[v] = stamp
+                        verts[nv] = v
+                        nv += 1
+    return R[:r], r
+
+
+@njit(cache=True)
+def _key(a, b, c, m):
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return (a * m + b) * m + c
+
+
+@njit(cache=True)
+def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
+    """Cut out the region around the tetrahedra ``seeds`` and fill it with the Delaunay
+    tetrahedra of its vertices.
+
+    Returns ``(status, n_tets, new)``: on OK the arrays hold the new region and ``new`` lists
+    its tetrahedra (slots); on failure the arrays are unchanged.
+    """
+    cap = S.shape[0]
+    m_v = V.shape[0]
+    # vertex -> one tetrahedron holding it
+    vt = np.full(m_v, -1, dtype=np.int64)
+    for t in range(n_tets):
+        if S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4:
+            for x in range(4):
+                vt[S[t, x]] = t
+    empty = np.empty(0, dtype=np.int64)
+    for t in seeds:
+        if S[t, 0] < 4 or S[t, 1] < 4 or S[t, 2] < 4 or S[t, 3] < 4:
+            return FAIL_SUPER, n_tets, empty
+    in_r = np.zeros(n_tets, dtype=np.int64)
+    vmark = np.zeros(m_v, dtype=np.int64)
+    R, r = _region(S, NB, n_tets, seeds, rings, vt, in_r, 1, vmark)
+    if r <= 0:
+        return FAIL_CAPACITY, n_tets, empty
+    # vertices of the region (global ids) and their local numbers (4 + position)
+    loc = np.full(m_v, -1, dtype=np.int64)
+    W = np.empty(4 * r, dtype=np.int64)
+    w = 0
+    for i in range(r):
+        t = R[i]
+        for x in range(4):
+            v = S[t, x]
+            if v < 4:
+                return FAIL_SUPER, n_tets, empty
+            if loc[v] < 0:
+                loc[v] = 4 + w
+                W[w] = v
+                w += 1
+    # boundary faces: (tet in R, its face k, the outside tet, that face's index there)
+    bt = np.empty(4 * r, dtype=np.int64)
+    bk = np.empty(4 * r, dtype=np.int64)
+    bo = np.empty(4 * r, dtype=np.int64)
+    bj = np.empty(4 * r, dtype=np.int64)
+    keys = np.empty(4 * r, dtype=np.int64)
+    nb_ = 0
+    for i in range(r):
+        t = R[i]
+        for k in range(4):
+            n = NB[t, k]
+            if n >= 0 and in_r[n] == 1:
+                continue
+            if n < 0:
+                return FAIL_SUPER, n_tets, empty
+            j = -1
+            for y in range(4):
+                if NB[n, y] == t:
+                    j = y
+            if j < 0:
+                return FAIL_MATCH, n_tets, empty
+            bt[nb_] = t
+            bk[nb_] = k
+            bo[nb_] = n
+            bj[nb_] = j
+            f = np.empty(3, dtype=np.int64)
+            q = 0
+            for x in range(4):
+                if x != k:
+                    f[q] = S[t, x]
+                    q += 1
+            keys[nb_] = _key(f[0], f[1], f[2], m_v)
+            nb_ += 1
+    order = np.argsort(keys[:nb_])
+    skeys = keys[:nb_][order]
+    for i in range(nb_ - 1):
+        if skeys[i] == skeys[i + 1]:
+            return FAIL_MATCH, n_tets, empty  # a face on the boundary twice: not a manifold region
+    # local Delaunay triangulation of the region's vertices
+    VL = np.empty((4 + w, 3))
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = np.inf
+        hi[d] = -np.inf
+    for i in range(w):
+        for d in range(3):
+            x = V[W[i], d]
+            VL[4 + i, d] = x
+            lo[d] = min(lo[d], x)
+            hi[d] = max(hi[d], x)
+    ext = 0.0
+    for d in range(3):
+        ext = max(ext, hi[d] - lo[d])
+    sgn = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
+    for s in range(4):
+        for d in range(3):
+            VL[s, d] = 0.5 * (lo[d] + hi[d]) + 20.0 * ext * sgn[s, d]
+    lcap = 9 * (4 + w) + 1024
+    SL, NL, CL, RL = BW.init(VL, 0, lcap)
+    span = np.empty(3)
+    for d in range(3):
+        span[d] = max(hi[d] - lo[d], 1e-300)
+    ins = BW.morton_order(VL[4:], lo, span, 10) + 4
+    status, nl, _ = BW.insert(VL, ins, SL, NL, CL, RL, 1, 0)
+    if status != BW.OK:
+        return FAIL_BUILD, n_tets, empty
+    # match the boundary faces; the inner tet of each is on the side away from the outside apex
+    inner = np.full(nb_, -1, dtype=np.int64)
+    fmatch = np.full((nl, 4), -1, dtype=np.int64)  # boundary face index of each local face
+    for T in range(nl):
+        if SL[T, 0] < 4 or SL[T, 1] < 4 or SL[T, 2] < 4 or SL[T, 3] < 4:
+            continue
+        for k in range(4):
+            g = np.empty(3, dtype=np.int64)
+            q = 0
+            for x in range(4):
+                if x != k:
+                    g[q] = W[SL[T, x] - 4]
+                    q += 1
+            key = _key(g[0], g[1], g[2], m_v)
+            pos = np.searchsorted(skeys, key)
+            if pos >= nb_ or skeys[pos] != key:
+                continue
+            i = order[pos]
+            apex_in = W[SL[T, k] - 4]
+            apex_out = S[bo[i], bj[i]]
+            o_in = _orient(V, g[0], g[1], g[2], apex_in)
+            o_out = _orient(V, g[0], g[1], g[2], apex_out)
+            fmatch[T, k] = i
+            if (o_in > 0.0) != (o_out > 0.0) and o_in != 0.0 and o_out != 0.0:
+                if inner[i] >= 0:
+                    return FAIL_MATCH, n_tets, empty
+                inner[i] = T
+    for i in range(nb_):
+        if inner[i] < 0:
+            return FAIL_MATCH, n_tets, empty
+    # flood fill from the inner tets, never across a boundary face
+    sel = np.zeros(nl, dtype=np.bool_)
+    Q = np.empty(nl, dtype=np.int64)
+    nq = 0
+    for i in range(nb_):
+        T = inner[i]
+        if not sel[T]:
+            sel[T] = True
+            Q[nq] = T
+            nq += 1
+    head = 0
+    while head < nq:
+        T = Q[head]
+        head += 1
+        for k in range(4):
+            i = fmatch[T, k]
+            if i >= 0:
+                if inner[i] != T:
+                    return FAIL_LEAK, n_tets, empty
+                continue
+            n = NL[T, k]
+            if n < 0 or SL[n, 0] < 4 or SL[n, 1] < 4 or SL[n, 2] < 4 or SL[n, 3] < 4:
+                return FAIL_LEAK, n_tets, empty
+            if not sel[n]:
+                sel[n] = True
+                Q[nq] = n
+                nq += 1
+    # every vertex of the region must survive
+    used = np.zeros(w, dtype=np.bool_)
+    for qi in range(nq):
+        for x in range(4):
+            used[SL[Q[qi], x] - 4] = True
+    for i in range(w):
+        if not used[i]:
+            return FAIL_VERTEX, n_tets, empty
+    if n_tets + max(0, nq - r) > cap:
+        return FAIL_CAPACITY, n_tets, empty
+    # flatness in global coordinates (the same coordinates, so this only guards the threshold)
+    for qi in range(nq):
+        T = Q[qi]
+        a, b, c, d = W[SL[T, 0] - 4], W[SL[T, 1] - 4], W[SL[T, 2] - 4], W[SL[T, 3] - 4]
+        if _orient(V, a, b, c, d) <= BW._flat_scale(V, a, b, c, d):
+            return FAIL_FLAT, n_tets, empty
+    # ---- write: the new tets take R's slots, then append
+    gid = np.full(nl, -1, dtype=np.int64)
+    new = np.empty(nq, dtype=np.int64)
+    for qi in range(nq):
+        if qi < r:
+            gid[Q[qi]] = R[qi]
+        else:
+            gid[Q[qi]] = n_tets
+            n_tets += 1
+        new[qi] = gid[Q[qi]]
+    for qi in range(nq):
+        T = Q[qi]
+        G = gid[T]
+        for x in range(4):
+            S[G, x] = W[SL[T, x] - 4]
+        for k in range(4):
+            i = fmatch[T, k]
+            if i >= 0:
+                NB[G, k] = bo[i]
+                NB[bo[i], bj[i]] = G
+            else:
+                NB[G, k] = gid[NL[T, k]]
+        _circumsphere(V, S, C, R2, G)
+    # leftover slots (the region had more tets than the new filling): move the last tets in
+    if nq < r:
+        for i in range(nq, r):
+            S[R[i], 0] = -1
+        for i in range(nq, r):
+            d = R[i]
+            while n_tets > 0 and S[n_tets - 1, 0] == -1:
+                n_tets -= 1
+            if d >= n_tets:
+                continue
+            L = n_tets - 1
+            BW.move_tet(S, NB, C, R2, L, d)
+            for qi in range(nq):
+                if new[qi] == L:
+                    new[qi] = d
+            S[L, 0] = -1
+            n_tets -= 1
+        while n_tets > 0 and S[n_tets - 1, 0] == -1:
+            n_tets -= 1
+    return OK, n_tets, new
