@@ -67,3 +67,32 @@ def test_a_table_without_snapshots_is_refused_in_one_line(tmp_path, capsys):
                  "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert "no stored snapshots" in err and len(err.splitlines()) == 1
+
+
+def test_sorting_quick_resumes(tmp_path, capsys):
+    assert main(["paper", "sorting", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    summ = pd.read_csv(tmp_path / "sorting_summary.csv")
+    assert sorted(summ["sigma"]) == [0.01, 1.0] and (summ["steps"] == 400).all()
+    assert (tmp_path / "sorting.png").stat().st_size > 5000
+    stamp = (tmp_path / "runs" / "sigma-1.0000" / "checkpoint.npz").stat().st_mtime_ns
+    assert main(["paper", "sorting", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0  # done: nothing rerun
+    assert (tmp_path / "runs" / "sigma-1.0000" / "checkpoint.npz").stat().st_mtime_ns == stamp
+
+
+def test_restoring_sweep_quick(tmp_path):
+    assert main(["paper", "restoring", "--sweep", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
+    summ = pd.read_csv(tmp_path / "restoring_sweep_summary.csv")
+    assert summ["sigma"].tolist() == [0.16, 0.32] and (summ["n_states"] == 1).all()
+    assert {"fraction_converged", "n_cusp", "n_hookean"} <= set(summ.columns)
+    assert len(list((tmp_path / "states").glob("*.json"))) == 2
+    assert (tmp_path / "restoring_sweep.png").stat().st_size > 5000
+
+
+def test_bcc_constructions_quick(tmp_path):
+    assert main(["paper", "bcc-constructions", "-o", str(tmp_path), "--quick"]) == 0
+    s = pd.read_csv(tmp_path / "bcc_constructions.csv").set_index("tension")
+    assert list(s.index) == ["strip", "interface", "all"] and (s["relax"] == "rigid").all()
+    k = pd.read_csv(tmp_path / "bcc_constructions_kinks.csv")
+    # the rigid slide is smooth at the straight-across position: slopes vanish like h
+    k1 = k[(k["end"] == 1.0) & (k["tension"] == "interface")].sort_values("h")
+    assert abs(k1["area_slope"].iloc[0]) < 0.6 * abs(k1["area_slope"].iloc[-1])

@@ -74,6 +74,17 @@ def _set_tet(V, S, NB, T, v0, v1, v2, v3, n0, n1, n2, n3):
     NB[T, 0], NB[T, 1], NB[T, 2], NB[T, 3] = n0, n1, n2, n3
 
 
+@njit(cache=True, inline="always")
+def _push(arr, n, v):
+    """Append v to the growable list (arr, n)."""
+    if n == arr.shape[0]:
+        grown = np.empty(2 * n + 8, dtype=np.int64)
+        grown[:n] = arr[:n]
+        arr = grown
+    arr[n] = v
+    return arr, n + 1
+
+
 @njit(cache=True)
 def _pair(a, b):
     out = np.empty(2, dtype=np.int64)
@@ -102,16 +113,19 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     none = np.empty(0, dtype=np.int64)
     stack = np.empty(4 * n_tets + 64, dtype=np.int64)
     top = 0
-    n_bad = 0
+    # slots to look at again at the end: inverted or flat tetrahedra, and faces passed over
+    rec = np.empty(64, dtype=np.int64)
+    n_rec = 0
     if start.shape[0] == 0:
         for t in range(n_tets):
             # _circumsphere fails (R2 = -1) exactly on inverted or flat tetrahedra: they are
             # left alone (no face of theirs is flipped) and re-triangulated by the caller
             if not _circumsphere(V, S, C, R2, t):
-                n_bad += 1
-        for t in range(n_tets):
+                rec, n_rec = _push(rec, n_rec, t)
+                continue
             for k in range(4):
-                if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):  # each face once
+                # each face once, from its later tetrahedron (the earlier one's sphere is known)
+                if NB[t, k] < t and _violates(V, S, NB, C, R2, t, k):
                     stack[top] = t
                     top += 1
                     break
@@ -121,7 +135,6 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 stack[top] = t
                 top += 1
     flips = 0
-    skipped = 0
     f = np.empty(3, dtype=np.int64)
     while top > 0:
         top -= 1
@@ -181,14 +194,14 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             elif (o2 > 0) != (o0 > 0) and (o2 > 0) != (o1 > 0):
                 odd = 2
             if odd < 0:
-                skipped += 1
+                rec, n_rec = _push(rec, n_rec, t)
                 continue  # not flippable now (two edges): perhaps after other flips
             p0 = f[odd]
             p1 = f[(odd + 1) % 3]
             r = f[(odd + 2) % 3]
             m = _face_nb(S, NB, t, r)  # across (a, p0, p1)
             if m < 0 or _face_nb(S, NB, n, r) != m:
-                skipped += 1
+                rec, n_rec = _push(rec, n_rec, t)
                 continue  # edge p0-p1 has degree > 3: not flippable now
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
             t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
@@ -216,6 +229,9 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 for y in range(top):
                     if stack[y] == last:
                         stack[y] = m
+                for y in range(n_rec):
+                    if rec[y] == last:
+                        rec[y] = m
             n_tets -= 1
             A2 = m if A == last else A
             B2 = m if B == last else B
@@ -230,30 +246,19 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             return FAIL_STUCK, n_tets, flips, none
     # nothing may be left violated (only faces passed over as unflippable can be), and no
     # tetrahedron inverted or flat
-    if skipped == 0 and n_bad == 0:
-        return OK, n_tets, flips, none
-    out = np.empty(2 * skipped + n_bad + 64, dtype=np.int64)
+    out = np.empty(2 * n_rec + 8, dtype=np.int64)
     n_out = 0
-    for t in range(n_tets):
-        if R2[t] < 0.0:
-            if n_out + 1 > out.shape[0]:
-                grown = np.empty(2 * out.shape[0], dtype=np.int64)
-                grown[:n_out] = out[:n_out]
-                out = grown
-            out[n_out] = t
-            n_out += 1
+    for y in range(n_rec):
+        t = rec[y]
+        if t >= n_tets:
             continue
-        if skipped == 0:
+        if R2[t] < 0.0:
+            out, n_out = _push(out, n_out, t)
             continue
         for k in range(4):
-            if NB[t, k] > t and _violates(V, S, NB, C, R2, t, k):
-                if n_out + 2 > out.shape[0]:
-                    grown = np.empty(2 * out.shape[0], dtype=np.int64)
-                    grown[:n_out] = out[:n_out]
-                    out = grown
-                out[n_out] = t
-                out[n_out + 1] = NB[t, k]
-                n_out += 2
+            if _violates(V, S, NB, C, R2, t, k):
+                out, n_out = _push(out, n_out, t)
+                out, n_out = _push(out, n_out, NB[t, k])
     if n_out:
         return FAIL_STUCK, n_tets, flips, out[:n_out].copy()
     return OK, n_tets, flips, none

@@ -706,23 +706,62 @@ def volume_gradient(P, idx, fa, fb, area, cen):
 
 
 @njit(cache=True)
-def contract(N, fi, fj, vrows, vcols, vvals, arows, acols, avals, wv, ws, wf):
-    """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f`` in O(nnz).
-
-    With ``s_i = sum of its facet areas``, every facet enters with ``c_f = wf_f + ws_i + ws_j``.
-    """
+def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, zero_tol, wv, ws, wf, N):
+    """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f``, accumulated
+    straight from the geometry (no sparse matrices): the same chain rule as
+    :func:`volume_gradient` and :func:`facet_area_gradient` summed with the weights, each
+    facet entering with ``c_f = wf_f + ws_i + ws_j``."""
     g = np.zeros((N, 3))
-    for q in range(vrows.shape[0]):
-        w = wv[vrows[q]]
-        c = vcols[q]
-        g[c, 0] += w * vvals[q, 0]
-        g[c, 1] += w * vvals[q, 1]
-        g[c, 2] += w * vvals[q, 2]
-    for q in range(arows.shape[0]):
-        f = arows[q]
-        w = wf[f] + ws[fi[f]] + ws[fj[f]]
-        c = acols[q]
-        g[c, 0] += w * avals[q, 0]
-        g[c, 1] += w * avals[q, 1]
-        g[c, 2] += w * avals[q, 2]
+    F = fa.shape[0]
+    for f in range(F):
+        i = idx[fa[f]]
+        j = idx[fb[f]]
+        # volumes: dv_i/dr_j = a (r_j - c) / |r_j - r_i| = -dv_i/dr_i, and the same for v_j
+        d = 0.0
+        for x in range(3):
+            d += (P[fb[f], x] - P[fa[f], x]) ** 2
+        w = area[f] / np.sqrt(d)
+        wi = wv[i] * w
+        wj = wv[j] * w
+        for x in range(3):
+            gij = wi * (P[fb[f], x] - cen[f, x])
+            gji = wj * (P[fa[f], x] - cen[f, x])
+            g[j, x] += gij - gji
+            g[i, x] += gji - gij
+        # facet area, through the ring's circumcentres
+        a = area[f]
+        c = wf[f] + ws[i] + ws[j]
+        if a <= zero_tol or c == 0.0:
+            continue
+        n0 = c * avec[f, 0] / a
+        n1 = c * avec[f, 1] / a
+        n2 = c * avec[f, 2] / a
+        s0 = ptr[f]
+        L = ptr[f + 1] - s0
+        for k in range(L):
+            T = src[ring[s0 + k]]
+            hn = src[ring[s0 + (k + 1) % L]]
+            hp = src[ring[s0 + (k - 1 + L) % L]]
+            g0, g1, g2 = _cross(0.5 * (H[hn, 0] - H[hp, 0]), 0.5 * (H[hn, 1] - H[hp, 1]),
+                                0.5 * (H[hn, 2] - H[hp, 2]), n0, n1, n2)
+            r0 = g0
+            r1 = g1
+            r2 = g2
+            for q in range(1, 4):
+                coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
+                pk = S[T, q]
+                c0 = coef * (P[pk, 0] - H[T, 0])
+                c1 = coef * (P[pk, 1] - H[T, 1])
+                c2 = coef * (P[pk, 2] - H[T, 2])
+                r0 -= c0
+                r1 -= c1
+                r2 -= c2
+                o = idx[pk]
+                g[o, 0] += c0
+                g[o, 1] += c1
+                g[o, 2] += c2
+            o = idx[S[T, 0]]
+            g[o, 0] += r0
+            g[o, 1] += r1
+            g[o, 2] += r2
     return g

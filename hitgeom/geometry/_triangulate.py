@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.spatial import Delaunay, QhullError
 
 from . import _bowyer_watson as BW
@@ -98,15 +99,26 @@ def _finish(P, idx, shifts, S, NB, H, U, src, width, method, n_added=0) -> Trian
     )
 
 
+@njit(cache=True)
 def _strip_super(S, NB, n_tets):
     """Drop the tetrahedra on the super-vertices 0..3 and renumber vertices from 0."""
-    S = S[:n_tets]
-    keep = (S >= 4).all(axis=1)
-    remap = np.full(n_tets + 1, -1, dtype=np.int64)
-    remap[:-1][keep] = np.arange(np.count_nonzero(keep))
-    nb = NB[:n_tets][keep]
-    nb = remap[np.where(nb >= 0, nb, n_tets)]
-    return np.ascontiguousarray(S[keep] - 4), np.ascontiguousarray(nb), keep
+    remap = np.full(n_tets, -1, dtype=np.int64)
+    m = 0
+    for t in range(n_tets):
+        if S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4:
+            remap[t] = m
+            m += 1
+    S2 = np.empty((m, 4), dtype=np.int64)
+    NB2 = np.empty((m, 4), dtype=np.int64)
+    for t in range(n_tets):
+        r = remap[t]
+        if r < 0:
+            continue
+        for k in range(4):
+            S2[r, k] = S[t, k] - 4
+            n = NB[t, k]
+            NB2[r, k] = remap[n] if n >= 0 else -1
+    return S2, NB2
 
 
 @dataclass
@@ -204,7 +216,7 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
 
 def triangulation_of(st: BWState) -> Triangulation:
     """The Triangulation (super-vertices stripped) of a live Bowyer-Watson state."""
-    S2, NB2, _ = _strip_super(st.S, st.NB, st.n_tets)
+    S2, NB2 = _strip_super(st.S, st.NB, st.n_tets)
     P = np.ascontiguousarray(st.V[4:])
     H, U, D, E = K.circumcentres(P, S2)
     src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)

@@ -3,9 +3,12 @@
 :class:`KineticTriangulation` holds the live Bowyer-Watson state of the extended (imaged) point
 set. For new positions it moves every image with its original, repairs the triangulation with
 bistellar flips (:mod:`._flips`), re-triangulates the regions that flips cannot mend (an
-inverted sliver, a stuck face: :mod:`._local`), inserts images that have become Delaunay
-neighbours, and verifies the result with the same circumsphere search as a fresh build (present
-and absent points of the periodic set alike). Whatever still fails — a local re-triangulation
+inverted sliver, a stuck face: :mod:`._local`) and inserts images that have become Delaunay
+neighbours. After the repair every face — those on the super-vertices included — is locally
+Delaunay and every tetrahedron positively oriented, so the triangulation of the extended set is
+its Delaunay triangulation (the Delaunay lemma); what is left to verify is that no periodic image
+outside the extended set lies in a circumsphere around an original, which the grid search of a
+fresh build checks for the spheres that reach beyond the image padding. Whatever still fails — a local re-triangulation
 that does not fit, a point that moved further than the image padding allows — triggers a full
 rebuild, so the result is always the triangulation a fresh build would give.
 """
@@ -120,7 +123,7 @@ class KineticTriangulation:
         lo, hi = st.lo + drift, st.hi - drift
         for _ in range(4):
             table, layers = self._table(w)
-            n_bad, n_fatal, missing = check_state(st, xw, box, True, table, layers, lo, hi)
+            n_bad, n_fatal, missing = check_state(st, xw, box, False, table, layers, lo, hi)
             if n_fatal:
                 return self._why("check")
             if n_bad == 0:

@@ -354,10 +354,10 @@ class Tessellation:
         wv = arr(volume_weights, n, "volume_weights")
         ws = arr(area_weights, n, "area_weights")
         wf = arr(facet_weights, f, "facet_weights")
-        gv, ga = self._gradients()
-        return K.contract(
-            n, self._facet_pairs[:, 0].copy(), self._facet_pairs[:, 1].copy(),
-            gv.rows, gv.cols, gv.values, ga.rows, ga.cols, ga.values, wv, ws, wf,
+        tri = self._tri
+        return K.weighted_gradient(
+            tri.P, tri.H, tri.U, tri.S, tri.src, tri.idx, self._fa, self._fb, self._ptr, self._ring,
+            self._avec, self._facet_areas, self._facet_centroids, self._zero_tol, wv, ws, wf, n,
         )
 
     # ------------------------------------------------------------------ tables

@@ -4,17 +4,23 @@
   calibration sweep: :func:`steady_state_curves`, :func:`registry_map`, :func:`registry_onset`,
   :func:`bilayer_geometry` (per-cell angles, heights, registry; per-facet areas).
 - :mod:`.restoring` — Hookean versus cusp-like restoring forces on interface cells of minimised
-  bilayers (SM): :func:`restoring_forces`, :func:`epsilon_scaling`, :func:`bulk_restoring_study`.
+  bilayers (SM): :func:`restoring_forces`, :func:`epsilon_scaling`, :func:`bulk_restoring_study`,
+  and versus sigma on several states each, resumable: :func:`restoring_sweep`,
+  :func:`sweep_states`, :func:`sweep_tables`, :func:`scaling_exponents`.
 - :mod:`.demixing` — sorting: :func:`dp_max` and :func:`dp_scaling` (DP_max versus N),
-  :func:`sorting_run` (DP(t) from a mixed start).
+  :func:`sorting_run` (DP(t) from a mixed start), :func:`sorting_campaign` (the paper's four
+  tensions at N = 512, resumable) and :func:`sorting_table`.
 - The toy models live in :mod:`hitgeom.sim.toy`.
 """
 
 from .bilayer import (CURVES, BilayerGeometry, bilayer_geometry, nearest, registry_map, registry_onset,
                       sin_theta_reference, snapshot_files, steady_state_curves)
-from .demixing import dp_max, dp_scaling, self_diffusion_time, sorting_run
-from .restoring import bulk_restoring_study, epsilon_scaling, restoring_forces
+from .demixing import (dp_max, dp_scaling, read_sorting_config, self_diffusion_time, sorting_campaign, sorting_run,
+                       sorting_table)
+from .restoring import (bulk_restoring_study, epsilon_scaling, restoring_forces, restoring_sweep, scaling_exponents,
+                        sweep_states, sweep_tables)
 
 __all__ = ["CURVES", "BilayerGeometry", "bilayer_geometry", "bulk_restoring_study", "dp_max", "dp_scaling",
-           "epsilon_scaling", "nearest", "registry_map", "registry_onset", "restoring_forces",
-           "self_diffusion_time", "sin_theta_reference", "snapshot_files", "sorting_run", "steady_state_curves"]
+           "epsilon_scaling", "nearest", "read_sorting_config", "registry_map", "registry_onset", "restoring_forces",
+           "restoring_sweep", "scaling_exponents", "self_diffusion_time", "sin_theta_reference", "snapshot_files",
+           "sorting_campaign", "sorting_run", "sorting_table", "steady_state_curves", "sweep_states", "sweep_tables"]

@@ -6,7 +6,9 @@
   "DP_final proportional to N^(1/3)") or in N^(-1/3) (interface cells are a fraction ~ N^(-1/3)
   of a cube's cells, so 1 - DP_max ~ N^(-1/3)).
 - :func:`sorting_run` — DP(t) from a random mixed start, time in units of the measured
-  self-diffusion time.
+  self-diffusion time; :func:`sorting_campaign` — the paper's four tensions at N = 512,
+  advanced in turns under a wall-clock budget and resumable (``sim/sorting.toml``,
+  ``hitgeom paper sorting``); :func:`sorting_table` — their logs.
 """
 
 from __future__ import annotations
@@ -80,35 +82,153 @@ def self_diffusion_time(log: pd.DataFrame, l0: float = 1.0) -> float:
     return float(l0**2 / slope) if slope > 0 else float("nan")
 
 
+def _checkpoint_every(steps: int, log_every: int) -> int:
+    every = max(1, min(steps // 10, 10_000))
+    return max(log_every, every - every % log_every if log_every else every)
+
+
 def sorting_run(sigma: float, *, n: int = 512, s0: float = 5.5, steps: int = 100_000, seed: int = 0,
-                run_dir=None, log_every: int = 100, progress: bool = False) -> pd.DataFrame:
+                run_dir=None, log_every: int = 100, until: int | None = None,
+                progress: bool = False) -> pd.DataFrame:
     """DP(t) of a random mixed start (paper figure 1c).
 
     Parameters
     ----------
     sigma, s0 : float
+        Heterotypic tension (energy per l0^2) and preferred shape index.
     n, steps, seed : int
+        Cells, total length of the run (steps of dt = 0.01) and seed (initial state and noise).
     run_dir : path, optional
-        Run directory (checkpoints, log, trajectory; resumable with
-        ``hitgeom simulate -o RUN --resume``); a temporary one by default.
+        Run directory (checkpoints, log; resumable with ``hitgeom simulate -o RUN --resume``); a
+        temporary one by default. A directory that already holds a run with these parameters
+        is resumed from its checkpoint, so calling again with a larger ``until`` continues it.
     log_every : int
+        Log interval (steps); checkpoints every ``min(steps // 10, 10000)`` steps, rounded down
+        to a multiple of it.
+    until : int, optional
+        Stop at this step (a partial run; default: run to ``steps``).
     progress : bool
 
     Returns
     -------
     pandas.DataFrame
-        The run's log with ``t_over_tau`` (time over the run's own self-diffusion time
-        :func:`self_diffusion_time`; NaN if it cannot be measured) and ``sigma``.
+        The run's log so far with ``sigma``, ``tau_s`` (its own self-diffusion time,
+        :func:`self_diffusion_time`, model time units) and ``t_over_tau`` (NaN if tau_s cannot
+        be measured).
     """
     import tempfile
+    from pathlib import Path
 
     from ..sim import SimParams, Simulation
 
     params = SimParams(n=n, s0=s0, sigma=sigma, steps=steps, initial="random", seed=seed, kinetic=True,
-                       log_every=log_every, checkpoint_every=max(log_every, steps // 10), trajectory_every=0)
-    run_dir = run_dir or tempfile.mkdtemp(prefix="hitgeom-sorting-")
-    sim = Simulation(params, run_dir, progress=progress)
-    sim.run()
+                       log_every=log_every, checkpoint_every=_checkpoint_every(steps, log_every),
+                       trajectory_every=0)
+    run_dir = Path(run_dir or tempfile.mkdtemp(prefix="hitgeom-sorting-"))
+    resume = (run_dir / "checkpoint.npz").exists()
+    sim = Simulation(params, run_dir, resume=resume, progress=progress)
+    sim.run(until=until)
     log = sim.log()
     tau = self_diffusion_time(log)
     return log.assign(sigma=sigma, tau_s=tau, t_over_tau=log["time"] / tau)
+
+
+#: the tensions of the paper's sorting figure (s0 = 5.5, N = 512)
+SORTING_SIGMAS = (0.001, 0.003, 0.010, 0.032)
+#: defaults of :func:`sorting_campaign` (the keys a ``[sorting]`` table may set)
+SORTING_DEFAULTS = {"sigma": SORTING_SIGMAS, "n": 512, "s0": 5.5, "steps": 2_000_000, "seed": 0,
+                    "log_every": 500, "chunk": 10_000}
+
+
+def read_sorting_config(path) -> dict:
+    """The ``[sorting]`` table of a campaign file (``sim/sorting.toml``) merged over
+    :data:`SORTING_DEFAULTS`; an unknown key is a ValueError that lists the known ones."""
+    from .._toml import read_toml
+
+    d = read_toml(path, "sorting campaign").get("sorting", {})
+    unknown = sorted(set(d) - set(SORTING_DEFAULTS))
+    if unknown:
+        raise ValueError(f"{path}: unknown [sorting] keys {', '.join(unknown)}; known: {', '.join(SORTING_DEFAULTS)}")
+    return {**SORTING_DEFAULTS, **d}
+
+
+def _run_name(sigma: float) -> str:
+    return f"sigma-{sigma:.4f}"
+
+
+def sorting_campaign(outdir, *, sigma=SORTING_SIGMAS, n: int = 512, s0: float = 5.5, steps: int = 2_000_000,
+                     seed: int = 0, log_every: int = 500, chunk: int = 10_000, max_wall_s: float | None = None,
+                     progress: bool = False) -> pd.DataFrame:
+    """Sorting runs at several tensions, advanced in turns and resumable across sessions.
+
+    Each tension gets a run directory ``OUTDIR/sigma-X.XXXX/`` (a :func:`sorting_run`, all from
+    the same mixed start and noise seed). The run furthest behind is advanced by ``chunk``
+    steps at a time until every run reaches ``steps`` or ``max_wall_s`` has passed; calling it
+    again continues where it stopped (a killed call loses at most the chunk in progress).
+
+    Parameters
+    ----------
+    outdir : path
+    sigma : sequence of float
+        Tensions (default the paper's 0.001, 0.003, 0.010, 0.032).
+    n, s0, steps, seed, log_every
+        As :func:`sorting_run` (the paper: N = 512, s0 = 5.5; ``steps`` the target length).
+    chunk : int
+        Steps per turn (a multiple of the checkpoint interval keeps resumed runs bit for bit).
+    max_wall_s : float, optional
+        Wall-clock budget of this call (seconds); a turn is begun only while it lasts.
+    progress : bool
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`sorting_table` of ``outdir``.
+    """
+    import time
+    from pathlib import Path
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    kw = {"n": n, "s0": s0, "steps": steps, "seed": seed, "log_every": log_every, "progress": progress}
+
+    def reached(s):
+        ckpt = outdir / _run_name(s) / "checkpoint.npz"
+        if not ckpt.exists():
+            return 0
+        with np.load(ckpt) as d:
+            return int(d["step"])
+
+    while max_wall_s is None or time.perf_counter() - t0 < max_wall_s:
+        done = {s: reached(s) for s in sigma}
+        s = min(done, key=done.get)
+        if done[s] >= steps:
+            break
+        target = min(steps, (done[s] // chunk + 1) * chunk)
+        sorting_run(s, run_dir=outdir / _run_name(s), until=target, **kw)
+    return sorting_table(outdir)
+
+
+def sorting_table(outdir) -> pd.DataFrame:
+    """The logs of a :func:`sorting_campaign` directory, one row per run and logged step.
+
+    Columns: the run log's, plus ``sigma``, ``tau_s`` (each run's own self-diffusion time),
+    ``tau_pooled`` (l0^2 / (6 D) with D the mean over the runs: the tensions are small enough
+    to share one time scale, as the paper's tau_s^0) and ``t_over_tau`` (time / tau_pooled).
+    """
+    from pathlib import Path
+
+    from ..sim import SimParams
+
+    logs = []
+    for d in sorted(Path(outdir).glob("sigma-*")):
+        if not (d / "log.csv").exists():
+            continue
+        log = pd.read_csv(d / "log.csv")
+        logs.append(log.assign(sigma=SimParams.from_toml(d / "params.toml").sigma, tau_s=self_diffusion_time(log)))
+    if not logs:
+        raise FileNotFoundError(f"no sorting runs under {outdir}")
+    t = pd.concat(logs, ignore_index=True)
+    rates = 1.0 / t.groupby("sigma")["tau_s"].first()
+    pooled = float(1.0 / rates.mean()) if np.isfinite(rates).all() else float("nan")
+    return t.assign(tau_pooled=pooled, t_over_tau=t["time"] / pooled)

@@ -7,6 +7,7 @@ makes the expensive ones small (the test suite's setting).
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -87,10 +88,16 @@ def dp_max(outdir: Path, *, quick=False, **_) -> dict:
             "figure": _png(fig, outdir / "dp_max.png")}
 
 
-def restoring(outdir: Path, *, quick=False, table=None, progress=False, **_) -> dict:
-    """Restoring forces on interface cells of minimised bilayer steady states (SM)."""
+def restoring(outdir: Path, *, quick=False, table=None, progress=False, sweep=False, budget_min=None, **_) -> dict:
+    """Restoring forces on interface cells of minimised bilayer steady states (SM).
+
+    ``sweep=True``: the paper's sigma = 0.16 ... 0.32 on three states each
+    (:func:`hitgeom.paper.restoring.restoring_sweep`), resumable in ``OUTDIR/states/`` and
+    limited to ``budget_min`` wall-clock minutes per call."""
     from .restoring import EPSILONS, bulk_restoring_study
 
+    if sweep:
+        return _restoring_sweep(outdir, quick=quick, table=table, progress=progress, budget_min=budget_min)
     plt = _agg()
     res = bulk_restoring_study(table, s0=5.5, sigma=(0.3,) if quick else (0.2, 0.3),
                                max_snapshots=1, max_iter=50 if quick else 5000,
@@ -113,6 +120,93 @@ def restoring(outdir: Path, *, quick=False, table=None, progress=False, **_) -> 
     out = {k: _csv(v, outdir / f"restoring_{k}.csv") for k, v in res.items()}
     out["figure"] = _png(fig, outdir / "restoring.png")
     return out
+
+
+def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min) -> dict:
+    from .restoring import EPSILONS, NOISE_FLOOR, PAPER_SIGMAS, restoring_sweep
+
+    plt = _agg()
+    kw = ({"sigma": (0.16, 0.32), "n_states": 1, "max_iter": 30, "n_cells": 2, "epsilons": EPSILONS[::4]}
+          if quick else {})
+    res = restoring_sweep(outdir, s0=5.5, table_dir=table, progress=progress,
+                          max_wall_s=None if budget_min is None else 60.0 * budget_min, **kw)
+    sc, fr = res["scaling"], res["forces"]
+    sigmas = sorted(sc["sigma"].unique())
+    cmap = plt.get_cmap("Blues")
+    colour = {s: cmap(0.35 + 0.65 * k / max(1, len(sigmas) - 1)) for k, s in enumerate(sigmas)}
+    fig, axes = plt.subplots(1, 3, figsize=(12.5, 3.4))
+    small = fr[fr["epsilon"] == fr["epsilon"].min()]
+    bins = np.linspace(-9, 0, 28)
+    for s in sigmas:
+        f = small.loc[small["sigma"] == s, "force"].to_numpy()
+        axes[0].hist(np.log10(f[f > 0]), bins=bins, histtype="step", color=colour[s], lw=1.5, label=f"sigma = {s:g}")
+    axes[0].axvline(np.log10(NOISE_FLOOR), color="k", ls=":", lw=1)
+    axes[0].set_xlabel(f"log10 f_R at epsilon = {fr['epsilon'].min():.0e}")
+    axes[0].set_ylabel("cells")
+    axes[0].legend(fontsize=7)
+    ex = res["exponents"]
+    keys = ["sigma", "state", "cell"]
+    f = fr.join(sc.set_index(keys)["kind"], on=keys)
+    for s in sigmas:
+        for kind, marker in (("cusp", "*"), ("hookean", "o")):
+            m = f[(f["sigma"] == s) & (f["kind"] == kind)].groupby("epsilon")["force"].mean()
+            if len(m):
+                axes[1].loglog(m.index, m.to_numpy(), marker=marker, ms=4, color=colour[s], lw=0.8,
+                               mfc="none" if kind == "hookean" else colour[s])
+    e = np.asarray(sorted(fr["epsilon"].unique()))
+    axes[1].loglog(e, e, "k--", lw=0.8, label="slope 1 (Hookean)")
+    axes[1].set_xlabel("epsilon (l0)")
+    axes[1].set_ylabel("<f_R>: * cusp cells, o Hookean cells")
+    axes[1].legend(fontsize=7)
+    summ = res["summary"]
+    axes[2].plot(summ["sigma"], summ["fraction_converged"], "s-", label=f"converged (max|F| <= {NOISE_FLOOR:g})")
+    axes[2].plot(summ["sigma"], summ["fraction_cusp"], "*-", label="cusp-like cells")
+    axes[2].plot(summ["sigma"], summ["fraction_above_floor"], "o--", label="f_R above the noise floor")
+    axes[2].set_xlabel("sigma")
+    axes[2].set_ylabel("fraction")
+    axes[2].set_ylim(-0.05, 1.05)
+    axes[2].legend(fontsize=7)
+    fig.tight_layout()
+    out = {k: _csv(v, outdir / f"restoring_sweep_{k}.csv") for k, v in res.items()}
+    out["figure"] = _png(fig, outdir / "restoring_sweep.png")
+    return out
+
+
+def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress=False, **_) -> dict:
+    """DP(t) from a mixed start (paper figure 1c), time over the measured self-diffusion time.
+
+    The runs live in ``OUTDIR/runs/`` and are resumed by the next call with the same
+    ``outdir``; ``config`` is a campaign file (``sim/sorting.toml``), ``budget_min`` the
+    wall-clock minutes this call may spend (default: until every run is done)."""
+    from .demixing import SORTING_DEFAULTS, read_sorting_config, sorting_campaign
+
+    plt = _agg()
+    cfg = read_sorting_config(config) if config else dict(SORTING_DEFAULTS)
+    if quick:
+        cfg.update(sigma=(0.01, 1.0), n=64, steps=400, log_every=50, chunk=200)
+    t = sorting_campaign(outdir / "runs", max_wall_s=None if budget_min is None else 60.0 * budget_min,
+                         progress=progress, **cfg)
+    rows = []
+    for sigma, g in t.groupby("sigma"):
+        g = g.sort_values("step")
+        tail = g[g["time"] >= 0.9 * g["time"].max()]
+        rows.append({"sigma": sigma, "steps": int(g["step"].max()), "time": float(g["time"].max()),
+                     "tau_s": float(g["tau_s"].iloc[0]), "tau_pooled": float(g["tau_pooled"].iloc[0]),
+                     "t_over_tau": float(g["t_over_tau"].max()), "dp_start": float(g["demixing"].iloc[0]),
+                     "dp_final": float(tail["demixing"].mean()), "msd_final": float(g["msd"].iloc[-1])})
+    summary = pd.DataFrame(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.3))
+    for k, (sigma, g) in enumerate(t.groupby("sigma")):
+        axes[0].plot(g["t_over_tau"], g["demixing"], color=f"C{k}", lw=1, label=f"sigma = {sigma:g}")
+        axes[1].loglog(g["time"].iloc[1:], g["msd"].iloc[1:], color=f"C{k}", lw=1)
+    axes[0].set_xlabel("t / tau_s")
+    axes[0].set_ylabel("DP")
+    axes[0].legend(fontsize=8)
+    axes[1].set_xlabel("t (model units)")
+    axes[1].set_ylabel("MSD (l0^2)")
+    fig.tight_layout()
+    return {"table": _csv(t, outdir / "sorting_log.csv"), "summary": _csv(summary, outdir / "sorting_summary.csv"),
+            "figure": _png(fig, outdir / "sorting.png")}
 
 
 def prisms(outdir: Path, **_) -> dict:
@@ -194,6 +288,75 @@ def bcc(outdir: Path, *, quick=False, **_) -> dict:
             "sigma_c": _csv(pd.DataFrame(crit), outdir / "bcc_sigma_c.csv"), "figure": _png(fig, outdir / "bcc.png")}
 
 
+#: one-sided offsets (in R) at which :func:`bcc_constructions` reads the slopes at R = 0 and 1
+KINK_STEPS = (0.02, 0.01, 0.005, 0.0025)
+
+
+def _kink_slopes(scan: pd.DataFrame, steps=KINK_STEPS) -> pd.DataFrame:
+    """One-sided slopes of the shared area and of the shape energy at the symmetry points R = 0
+    and 1 of a sigma-independent scan: [X(m -+ h) - X(m)] / h for h in ``steps``. E(R) is even
+    about both points, so a slope that stays finite as h -> 0 is a kink (a cusp once it
+    rises), one that goes to 0 like h a smooth extremum."""
+    g = scan.drop_duplicates("slide").set_index("slide")
+    rows = []
+    for end, sign in ((0.0, 1.0), (1.0, -1.0)):
+        for h in steps:
+            a, b = g.loc[end], g.loc[round(end + sign * h, 10)]
+            rows.append({"end": end, "h": h, "area_slope": (b["shared_area"] - a["shared_area"]) / h,
+                         "shape_slope": (b["shape_energy"] - a["shape_energy"]) / h})
+    return pd.DataFrame(rows)
+
+
+def bcc_constructions(outdir: Path, *, quick=False, **_) -> dict:
+    """Does any construction of the BCC toy give the paper's cusp-like minima? Tension on the
+    strip, on the sliding string's heterotypic facets ("interface") or on every heterotypic
+    facet ("all"); the rest of the crystal rigid or relaxed at zero tension ("shape"); with
+    tension "interface", also relaxed with the tension on ("full") at sigma = 2 and 3."""
+    from ..sim.toy import bcc as toy
+
+    sigmas = np.concatenate([[0.001, 0.25, 0.5, 0.75], np.arange(1.0, 4.0001, 0.25)])
+    grid = np.linspace(0.0, 1.0, 11 if quick else 41)
+    fine = np.round(np.concatenate([[h, 1.0 - h] for h in KINK_STEPS]), 10)
+    cases = [("strip", False), ("interface", False), ("all", False)]
+    if not quick:
+        cases += [("interface", "shape"), ("all", "shape"), ("interface", "full")]
+    summary, kinks, minima = [], [], []
+    for tension, relax in cases:
+        t0 = time.perf_counter()
+        if relax == "full":
+            full_sigmas = (2.0, 3.0)
+            scan = pd.concat([toy.bcc_string_scan(sg, np.linspace(0.0, 1.0, 11), relax="full", tension=tension)
+                              for sg in full_sigmas], ignore_index=True)
+            gs = toy.ground_state_registry(full_sigmas, relax="full", scan=scan)
+            kink = pd.DataFrame()
+        else:
+            scan = toy.bcc_string_scan(0.0, np.unique(np.concatenate([grid, fine])), relax=relax, tension=tension)
+            kink = _kink_slopes(scan)
+            on_grid = scan[np.isin(np.round(scan["slide"], 10), np.round(grid, 10))]
+            gs = toy.ground_state_registry(sigmas, relax=relax, scan=on_grid)
+        mins = gs.attrs["minima"]
+        label = {"tension": tension, "relax": relax or "rigid"}
+        at = gs.set_index("sigma")["registry"]
+        row = {**label, "sigma_c": gs.attrs["sigma_c"], "cusp_onset": gs.attrs["cusp_onset"],
+               "n_cusp_minima": int((mins["kind"] == "cusp").sum()), "n_minima": len(mins),
+               **{f"R_ground_sigma{sg:g}": float(at.get(sg, np.nan)) for sg in (1.0, 2.0, 3.0, 4.0)},
+               "max_force": float(scan["max_force"].max()) if "max_force" in scan else np.nan,
+               "seconds": time.perf_counter() - t0}
+        if len(kink):
+            k1 = kink[kink["end"] == 1.0].sort_values("h")
+            row.update(area_slope_R1=float(k1["area_slope"].iloc[0]), shape_slope_R1=float(k1["shape_slope"].iloc[0]),
+                       area_slope_R1_coarse=float(k1["area_slope"].iloc[-1]),
+                       shape_slope_R1_coarse=float(k1["shape_slope"].iloc[-1]))
+            kinks.append(kink.assign(**label))
+        summary.append(row)
+        minima.append(mins.assign(**label))
+    out = {"summary": _csv(pd.DataFrame(summary), outdir / "bcc_constructions.csv"),
+           "minima": _csv(pd.concat(minima, ignore_index=True), outdir / "bcc_constructions_minima.csv")}
+    if kinks:
+        out["kinks"] = _csv(pd.concat(kinks, ignore_index=True), outdir / "bcc_constructions_kinks.csv")
+    return out
+
+
 def hcp(outdir: Path, *, quick=False, **_) -> dict:
     """The HCP toy (paper figures "hcp_trial", "hcp_extra"): ground-state registry versus sigma
     for s0 = 5.4 ... 5.7."""
@@ -218,10 +381,10 @@ def hcp(outdir: Path, *, quick=False, **_) -> dict:
 
 #: result name -> function(outdir, quick=..., table=..., progress=...)
 RESULTS = {"bilayer": bilayer, "dp-max": dp_max, "restoring": restoring, "prisms": prisms, "nine-cell": nine_cell,
-           "bcc": bcc, "hcp": hcp}
+           "bcc": bcc, "bcc-constructions": bcc_constructions, "hcp": hcp, "sorting": sorting}
 
 
-def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: bool = False) -> dict:
+def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: bool = False, **options) -> dict:
     """Compute one of the paper's results and write its tables and figures to ``outdir``.
 
     Parameters
@@ -235,6 +398,9 @@ def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: b
     table : path, optional
         Calibration table directory for the results built on the sweep (default: shipped).
     progress : bool
+    options
+        Options of the long, resumable results ("restoring", "sorting"): ``config`` (a
+        campaign file), ``budget_min`` (wall-clock minutes of this call; rerun to continue).
 
     Returns
     -------
@@ -245,4 +411,4 @@ def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: b
         raise ValueError(f"unknown result {name!r}; choose one of {', '.join(RESULTS)}")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    return RESULTS[name](outdir, quick=quick, table=table, progress=progress)
+    return RESULTS[name](outdir, quick=quick, table=table, progress=progress, **options)

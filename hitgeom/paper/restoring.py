@@ -113,6 +113,23 @@ def epsilon_scaling(forces: pd.DataFrame, by=("cell",)) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _minimise_and_probe(points, types, box, *, s0, sigma, ftol, max_iter, epsilons, n_cells, seed):
+    """Minimise one state at (s0, sigma) with FIRE and read restoring forces on it: the
+    minimisation row (energies, force statistics, converged), the forces table and the points."""
+    from ..sim.energy import energy_and_forces
+    from ..sim.minimize import minimize
+
+    res = minimize(points, types, box, s0=s0, sigma=sigma, method="fire", ftol=ftol, max_iter=max_iter)
+    _, f = energy_and_forces(res.points, types, box, s0=s0, sigma=sigma)
+    fn = np.linalg.norm(f, axis=1)
+    row = {"energy_per_cell": float(res.energy_per_cell), "max_force": float(res.max_force),
+           "converged": bool(res.converged),
+           "rms_force": float(np.sqrt(np.mean(fn**2))), "force_p99": float(np.quantile(fn, 0.99)),
+           "n_evaluations": int(res.n_evaluations), "message": str(res.message)}
+    fr = restoring_forces(res.points, types, box, s0=s0, sigma=sigma, epsilons=epsilons, n_cells=n_cells, seed=seed)
+    return row, fr, res.points
+
+
 def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), max_snapshots: int = 1,
                          ftol: float = 1e-8, max_iter: int = 20_000, epsilons=EPSILONS, n_cells: int = 20,
                          progress: bool = False) -> dict:
@@ -124,7 +141,8 @@ def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), m
         Calibration table with stored snapshots (default: the shipped one).
     s0 : float
     sigma : sequence of float
-        Grid tensions to use (the paper: 0.16 ... 0.32).
+        Grid tensions to use (the paper: 0.16 ... 0.32; see :func:`restoring_sweep` for
+        tensions off the grid).
     max_snapshots : int
         Snapshots per run to minimise.
     ftol : float
@@ -136,11 +154,10 @@ def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), m
     Returns
     -------
     dict of pandas.DataFrame
-        ``minimisations`` (one row per state: energies, max force, converged, evaluations),
-        ``forces`` (:func:`restoring_forces` rows with run_id, snapshot, sigma) and ``scaling``
-        (:func:`epsilon_scaling` per state and cell).
+        ``minimisations`` (one row per state: energies, max / rms / 99th-percentile force,
+        converged, evaluations), ``forces`` (:func:`restoring_forces` rows with run_id,
+        snapshot, sigma) and ``scaling`` (:func:`epsilon_scaling` per state and cell).
     """
-    from ..sim.minimize import minimize
     from .bilayer import snapshot_files
 
     files = snapshot_files(table_dir, s0=s0, sigma=sigma)
@@ -153,14 +170,193 @@ def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), m
         it = tqdm(it, total=len(files), desc="minimise + displace", unit="state")
     for f in it:
         d = np.load(f.path)
-        res = minimize(d["positions"], d["types"], d["box"], s0=f.s0, sigma=f.sigma, method="fire",
-                       ftol=ftol, max_iter=max_iter)
+        row, fr, _ = _minimise_and_probe(d["positions"], d["types"], d["box"], s0=f.s0, sigma=f.sigma, ftol=ftol,
+                                         max_iter=max_iter, epsilons=epsilons, n_cells=n_cells, seed=int(f.snapshot))
         key = {"run_id": f.run_id, "snapshot": f.snapshot, "s0": f.s0, "sigma": f.sigma}
-        mins.append({**key, "energy_per_cell": res.energy_per_cell, "max_force": res.max_force,
-                     "converged": res.converged, "n_evaluations": res.n_evaluations, "message": res.message})
-        fr = restoring_forces(res.points, d["types"], d["box"], s0=f.s0, sigma=f.sigma, epsilons=epsilons,
-                              n_cells=n_cells, seed=int(f.snapshot))
+        mins.append({**key, **row})
         forces.append(fr.assign(**key))
     forces = pd.concat(forces, ignore_index=True)
     scaling = epsilon_scaling(forces, by=("run_id", "snapshot", "s0", "sigma", "cell"))
     return {"minimisations": pd.DataFrame(mins), "forces": forces, "scaling": scaling}
+
+
+#: the paper's tensions of the bulk study (SM figure SI_bulk), s0 = 5.5
+PAPER_SIGMAS = (0.16, 0.20, 0.24, 0.28, 0.32)
+#: the paper's noise floor of the minimised forces (SM: "approximately 1e-4")
+NOISE_FLOOR = 1e-4
+
+
+def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, table_dir=None) -> pd.DataFrame:
+    """The starting states of :func:`restoring_sweep`: for each target sigma, ``n_states``
+    stored calibration snapshots of the grid sigma nearest to it (s0 fixed; the tension is
+    then changed to the target before minimising).
+
+    The snapshots of a grid point are ordered snapshot-major across replicates (snapshot 0 of
+    every replicate, then snapshot 1, ...; a run's snapshots are 2500 steps = 25 time units
+    apart) and dealt out in turn to the targets that share the grid point, so that they start
+    from different snapshots as far as there are enough (cyclically after that).
+
+    Returns one row per state: ``sigma`` (target), ``grid_sigma``, ``run_id, replicate,
+    snapshot, path`` and ``state`` (a file-name key). Fewer than ``n_states`` rows for a sigma
+    when the grid point holds fewer snapshots.
+    """
+    from .bilayer import nearest, snapshot_files
+
+    files = snapshot_files(table_dir, s0=s0)
+    targets = [float(t) for t in np.atleast_1d(np.asarray(sigma, float))]
+    grids = nearest(files["sigma"], targets)
+    rows = []
+    for target, grid in zip(targets, grids):
+        f = files[np.isclose(files["sigma"], grid)].sort_values(["snapshot", "replicate"]).reset_index(drop=True)
+        turn = sum(1 for t, g in zip(targets, grids) if g == grid and t < target)
+        take = [(turn * n_states + i) % len(f) for i in range(min(n_states, len(f)))]
+        for r in f.iloc[take].itertuples():
+            rows.append({"sigma": target, "grid_sigma": grid, "run_id": r.run_id, "replicate": r.replicate,
+                         "snapshot": r.snapshot, "path": r.path,
+                         "state": f"sigma-{target:.4f}_{r.run_id}_snap{r.snapshot}"})
+    return pd.DataFrame(rows)
+
+
+def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: int = 3, table_dir=None,
+                    ftol: float = NOISE_FLOOR, max_iter: int = 3000, epsilons=EPSILONS, n_cells: int = 20,
+                    max_wall_s: float | None = None, progress: bool = False) -> dict:
+    """Restoring forces versus sigma on several minimised states per sigma (paper SM figure
+    SI_bulk), resumable.
+
+    Each state of :func:`sweep_states` (a calibration snapshot of the nearest grid sigma, its
+    tension set to the target sigma) is minimised with FIRE at (s0, sigma) to ``ftol`` or
+    ``max_iter`` iterations; then ``n_cells`` interface cells are displaced by +-epsilon
+    along the interface (:func:`restoring_forces`). Every state's results are written to
+    ``OUTDIR/states/STATE.*`` atomically (forces CSV, minimised points NPZ, then the
+    minimisation JSON that marks it done) and a state already done is skipped, so a call
+    that was stopped, or ran out of ``max_wall_s``, continues where it left off.
+
+    Parameters
+    ----------
+    outdir : path
+    sigma : sequence of float
+        Target tensions (energy per l0^2; the paper: 0.16 ... 0.32 in steps of 0.04).
+    s0 : float
+    n_states : int
+        States per sigma.
+    table_dir : path, optional
+        Calibration table with snapshots (default: the shipped one).
+    ftol : float
+        Force tolerance (energy per l0) defining "converged" (the paper's noise floor 1e-4).
+    max_iter : int
+        FIRE iterations per state (each about 13 ms at N = 512 on one core).
+    epsilons, n_cells
+        See :func:`restoring_forces`.
+    max_wall_s : float, optional
+        Wall-clock budget (seconds); a state is begun only while it lasts.
+    progress : bool
+
+    Returns
+    -------
+    dict of pandas.DataFrame
+        :func:`sweep_tables` of what ``outdir`` holds (the states done so far).
+    """
+    import json
+    import time
+    from pathlib import Path
+
+    from .._atomic import atomic_path, write_text_atomic
+
+    t0 = time.perf_counter()
+    states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir)
+    sdir = Path(outdir) / "states"
+    sdir.mkdir(parents=True, exist_ok=True)
+    it = states.itertuples()
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, total=len(states), desc="minimise + displace", unit="state")
+    for st in it:
+        if (sdir / f"{st.state}.json").exists():
+            continue
+        if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
+            break
+        d = np.load(st.path)
+        t1 = time.perf_counter()
+        row, fr, pts = _minimise_and_probe(d["positions"], d["types"], d["box"], s0=s0, sigma=st.sigma, ftol=ftol,
+                                           max_iter=max_iter, epsilons=epsilons, n_cells=n_cells,
+                                           seed=int(st.snapshot))
+        key = {"state": st.state, "sigma": st.sigma, "grid_sigma": st.grid_sigma, "run_id": st.run_id,
+               "snapshot": int(st.snapshot), "s0": s0}
+        with atomic_path(sdir / f"{st.state}.forces.csv") as tmp:
+            fr.assign(**key).to_csv(tmp, index=False)
+        with atomic_path(sdir / f"{st.state}.npz") as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, positions=pts, types=d["types"], box=d["box"])
+        write_text_atomic(sdir / f"{st.state}.json",
+                          json.dumps({**key, **row, "ftol": ftol, "max_iter": max_iter,
+                                      "seconds": time.perf_counter() - t1}, indent=1))
+    return sweep_tables(outdir)
+
+
+def scaling_exponents(forces: pd.DataFrame, scaling: pd.DataFrame, by=("sigma",)) -> pd.DataFrame:
+    """The epsilon-scaling of the mean restoring force, per group and kind of cell.
+
+    For every group (default: per sigma) and kind ("all" stable cells, "cusp", "hookean"), the
+    slope of log <f> against log epsilon over the epsilons (0: constant force, cusp-like; 1:
+    Hookean), with ``mean_force_small`` (<f> at the smallest epsilon, energy per l0) and
+    ``n_cells``. Unstable cells (a non-positive f at some epsilon) are left out.
+    """
+    keys = list(by) + ["state", "cell"]
+    kinds = scaling.set_index(keys)["kind"]
+    f = forces.join(kinds, on=keys)
+    f = f[f["kind"] != "unstable"]
+    rows = []
+    for grp, g in f.groupby(list(by)):
+        grp = grp if isinstance(grp, tuple) else (grp,)
+        for kind, h in [("all", g)] + [(k, g[g["kind"] == k]) for k in ("cusp", "hookean")]:
+            m = h.groupby("epsilon")["force"].mean()
+            row = dict(zip(by, grp), kind=kind, n_cells=int(h.groupby(["state", "cell"]).ngroups))
+            if len(m) >= 2 and (m > 0).all():
+                row.update(exponent=float(np.polyfit(np.log(m.index), np.log(m.to_numpy()), 1)[0]),
+                           mean_force_small=float(m.iloc[0]))
+            else:
+                row.update(exponent=np.nan, mean_force_small=np.nan)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
+    """The tables of a :func:`restoring_sweep` directory.
+
+    Returns
+    -------
+    dict of pandas.DataFrame
+        ``minimisations`` (one row per state), ``forces`` (per state, cell and epsilon),
+        ``scaling`` (:func:`epsilon_scaling` per state and cell, with ``above_floor``: the
+        force at the smallest epsilon exceeds ``floor``, the paper's "higher peak"),
+        ``summary`` (per sigma: states, fraction converged (max |F| <= the run's ftol), fraction
+        whose rms |F| is at most ``floor``, cells, cusp / Hookean / unstable counts, fraction
+        above the floor, median max |F| and rms |F| of the minimised states, median slope)
+        and ``exponents`` (:func:`scaling_exponents` per sigma and kind).
+    """
+    import json
+    from pathlib import Path
+
+    sdir = Path(outdir) / "states"
+    done = sorted(sdir.glob("*.json"))
+    if not done:
+        raise FileNotFoundError(f"no finished states under {sdir}")
+    mins = pd.DataFrame([json.loads(p.read_text()) for p in done])
+    forces = pd.concat([pd.read_csv(sdir / f"{s}.forces.csv") for s in mins["state"]], ignore_index=True)
+    scaling = epsilon_scaling(forces, by=("sigma", "state", "cell"))
+    scaling["above_floor"] = scaling["force_small"] > floor
+    rows = []
+    for sigma, m in mins.groupby("sigma"):
+        sc = scaling[scaling["sigma"] == sigma]
+        counts = sc["kind"].value_counts()
+        rows.append({"sigma": sigma, "grid_sigma": float(m["grid_sigma"].iloc[0]), "n_states": len(m),
+                     "n_converged": int(m["converged"].sum()), "fraction_converged": float(m["converged"].mean()),
+                     "fraction_rms_below_floor": float((m["rms_force"] <= floor).mean()),
+                     "n_cells": len(sc), **{f"n_{k}": int(counts.get(k, 0)) for k in ("cusp", "hookean", "unstable")},
+                     "fraction_cusp": float((sc["kind"] == "cusp").mean()),
+                     "fraction_above_floor": float(sc["above_floor"].mean()),
+                     "median_max_force": float(m["max_force"].median()), "median_rms_force": float(m["rms_force"].median()),
+                     "median_slope": float(sc["slope"].median())})
+    return {"minimisations": mins, "forces": forces, "scaling": scaling, "summary": pd.DataFrame(rows),
+            "exponents": scaling_exponents(forces, scaling)}

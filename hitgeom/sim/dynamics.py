@@ -89,9 +89,9 @@ def forces(state: State, params: SimParams, engine=None):
     if not params.interactions:
         return np.zeros_like(state.positions), StepInfo(None, 0.0)
     if engine is not None:
-        tess = engine.tessellate(state.positions, gradients=True)
+        tess = engine.tessellate(state.positions)
     else:
-        tess = tessellate(state.positions, state.box, gradients=True)
+        tess = tessellate(state.positions, state.box)
     energy, w = energy_of(tess, state.types, s0=params.s0, sigma=params.sigma, kv=params.kv)
     return -tess.gradient(*w), StepInfo(tess, energy)
 

@@ -80,7 +80,7 @@ def energy_and_forces(points, types, box, *, s0: float, sigma: float = 0.0, kv: 
     >>> bool(abs(f).max() < 1e-9)
     True
     """
-    tess = tessellate(points, box, gradients=True)
+    tess = tessellate(points, box)
     t = as_types(types, tess.n_cells)
     energy, w = energy_of(tess, t, s0=s0, sigma=sigma, kv=kv)
     return energy, -tess.gradient(*w)

@@ -64,7 +64,7 @@ class _Objective:
     def __call__(self, x):
         self.n_eval += 1
         p = wrap(np.asarray(x, float).reshape(-1, 3), self.box)
-        tess = tessellate(p, self.box, gradients=True)
+        tess = tessellate(p, self.box)
         e, w = energy_of(tess, self.types, s0=self.s0, sigma=self.sigma, kv=self.kv)
         f = -tess.gradient(*w)
         self.last = (e, p, f)

@@ -6,7 +6,8 @@ import pytest
 
 from hitgeom import measure
 from hitgeom.geometry import tessellate
-from hitgeom.paper.demixing import dp_max, dp_scaling, self_diffusion_time, sorting_run
+from hitgeom.paper.demixing import (SORTING_DEFAULTS, dp_max, dp_scaling, read_sorting_config, self_diffusion_time,
+                                   sorting_campaign, sorting_run, sorting_table)
 
 
 def test_dp_max_grows_towards_one_and_matches_measure():
@@ -42,3 +43,30 @@ def test_a_short_sorting_run_starts_mixed(tmp_path):
     log = sorting_run(0.5, n=64, steps=200, log_every=50, run_dir=tmp_path / "run")
     assert abs(log["demixing"].iloc[0]) < 0.25
     assert {"t_over_tau", "tau_s", "sigma"} <= set(log.columns) and len(log) == 5
+
+
+def test_sorting_campaign_advances_in_turns_and_resumes_bit_for_bit(tmp_path):
+    kw = {"sigma": (0.1, 1.0), "n": 64, "steps": 200, "log_every": 50, "chunk": 100}
+    with pytest.raises(FileNotFoundError):
+        sorting_campaign(tmp_path / "c", max_wall_s=0.0, **kw)  # no budget: nothing run
+    t = sorting_campaign(tmp_path / "c", **kw)
+    assert sorted(t["sigma"].unique()) == [0.1, 1.0]
+    assert (t.groupby("sigma")["step"].max() == 200).all()
+    assert np.isfinite(t["tau_pooled"]).all() and (t["t_over_tau"] >= 0).all()
+    # in chunks of 100 steps, through checkpoints, it is the same run as one call to the end
+    straight = sorting_run(1.0, n=64, steps=200, log_every=50, run_dir=tmp_path / "straight")
+    chunked = sorting_table(tmp_path / "c").query("sigma == 1.0").reset_index(drop=True)
+    assert chunked["demixing"].to_numpy() == pytest.approx(straight["demixing"].to_numpy(), abs=1e-12)
+    assert chunked["msd"].to_numpy() == pytest.approx(straight["msd"].to_numpy(), abs=1e-12)
+
+
+def test_the_sorting_campaign_file_is_the_papers(tmp_path):
+    from pathlib import Path
+
+    cfg = read_sorting_config(Path(__file__).parents[2] / "sim" / "sorting.toml")
+    assert cfg["sigma"] == [0.001, 0.003, 0.01, 0.032] and cfg["n"] == 512 and cfg["s0"] == 5.5
+    assert set(cfg) == set(SORTING_DEFAULTS)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[sorting]\nsigmas = [0.1]\n")
+    with pytest.raises(ValueError, match="unknown"):
+        read_sorting_config(bad)

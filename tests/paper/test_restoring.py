@@ -6,7 +6,8 @@ import pytest
 
 from hitgeom import data
 from hitgeom.geometry import tessellate
-from hitgeom.paper.restoring import epsilon_scaling, restoring_forces
+from hitgeom.paper.restoring import (epsilon_scaling, restoring_forces, restoring_sweep, scaling_exponents,
+                                     sweep_states)
 from hitgeom.sim.energy import energy_and_forces
 
 EPS = np.geomspace(1e-6, 1e-2, 5)
@@ -61,3 +62,40 @@ def test_epsilon_scaling_on_synthetic_forces():
     assert sc.loc[0, "kind"] == "hookean" and sc.loc[0, "stiffness"] == pytest.approx(3.0)
     assert sc.loc[1, "kind"] == "cusp" and sc.loc[1, "force_small"] == pytest.approx(0.2)
     assert sc.loc[2, "kind"] == "unstable"
+
+
+def test_sweep_states_take_the_nearest_grid_sigma():
+    st = sweep_states((0.16, 0.24, 0.32), n_states=3)
+    assert st.groupby("sigma")["grid_sigma"].first().to_dict() == {0.16: 0.2, 0.24: 0.2, 0.32: 0.3}
+    assert (st.groupby("sigma").size() == 3).all() and st["state"].is_unique
+    # the grid point's 4 snapshots are dealt out in turn: 0.16 gets 0-2, 0.24 gets 3, 0 and 1
+    by = st.groupby("sigma")["snapshot"].apply(list).to_dict()
+    assert by[0.16] == [0, 1, 2] and by[0.24] == [3, 0, 1] and by[0.32] == [0, 1, 2]
+
+
+def test_restoring_sweep_writes_each_state_and_resumes(tmp_path):
+    kw = {"sigma": (0.3,), "n_states": 2, "max_iter": 3, "n_cells": 2, "epsilons": EPS[::2]}
+    with pytest.raises(FileNotFoundError):
+        restoring_sweep(tmp_path, max_wall_s=0.0, **kw)  # no budget: nothing done yet
+    res = restoring_sweep(tmp_path, **{**kw, "n_states": 1})
+    first = tmp_path / "states" / f"{res['minimisations']['state'].iloc[0]}.json"
+    stamp = first.stat().st_mtime_ns
+    res = restoring_sweep(tmp_path, **kw)  # resumes: the done state is skipped
+    assert first.stat().st_mtime_ns == stamp and len(res["minimisations"]) == 2
+    s = res["summary"].iloc[0]
+    assert s["n_states"] == 2 and s["n_cells"] == 4 and s["n_cusp"] + s["n_hookean"] + s["n_unstable"] == 4
+    assert s["fraction_converged"] == 0.0  # 3 FIRE steps do not reach 1e-4
+    assert {"exponent", "kind", "mean_force_small"} <= set(res["exponents"].columns)
+    assert len(res["forces"]) == 4 * len(EPS[::2])
+
+
+def test_scaling_exponents_of_synthetic_cusps_and_springs():
+    e = np.geomspace(1e-6, 1e-2, 5)
+    forces = pd.concat([pd.DataFrame({"sigma": 0.2, "state": "a", "cell": c, "epsilon": e, "force": f})
+                        for c, f in ((0, 0.05 + 0 * e), (1, 0.07 + 0 * e), (2, 2.0 * e))], ignore_index=True)
+    sc = epsilon_scaling(forces, by=("sigma", "state", "cell"))
+    ex = scaling_exponents(forces, sc).set_index("kind")
+    assert ex.loc["cusp", "exponent"] == pytest.approx(0.0, abs=1e-9) and ex.loc["cusp", "n_cells"] == 2
+    assert ex.loc["cusp", "mean_force_small"] == pytest.approx(0.06)
+    assert ex.loc["hookean", "exponent"] == pytest.approx(1.0)
+    assert 0.0 < ex.loc["all", "exponent"] < 0.1
