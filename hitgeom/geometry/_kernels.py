@@ -330,6 +330,8 @@ def facet_rings(S, NB, N, idx, shifts):
     nr = 0
     n_open = 0
     for t in range(K):
+        if S[t, 0] >= N and S[t, 1] >= N and S[t, 2] >= N and S[t, 3] >= N:
+            continue  # no original vertex: no canonical edge
         for e in range(6):
             if visited[t, e]:
                 continue
@@ -708,10 +710,14 @@ def volume_gradient(P, idx, fa, fb, area, cen):
 @njit(cache=True)
 def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, zero_tol, wv, ws, wf, N):
     """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f``, accumulated
-    straight from the geometry (no sparse matrices): the same chain rule as
-    :func:`volume_gradient` and :func:`facet_area_gradient` summed with the weights, each
-    facet entering with ``c_f = wf_f + ws_i + ws_j``."""
+    straight from the geometry (no sparse matrices).
+
+    The same chain rule as :func:`volume_gradient` and :func:`facet_area_gradient`, with each
+    facet entering with ``c_f = wf_f + ws_i + ws_j``; the facet-area part first sums
+    ``c_f da_f/dh`` on every Voronoi vertex h, then takes each vertex through ``dh/dp`` once.
+    """
     g = np.zeros((N, 3))
+    gh = np.zeros((H.shape[0], 3))
     F = fa.shape[0]
     for f in range(F):
         i = idx[fa[f]]
@@ -728,40 +734,49 @@ def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, 
             gji = wj * (P[fa[f], x] - cen[f, x])
             g[j, x] += gij - gji
             g[i, x] += gji - gij
-        # facet area, through the ring's circumcentres
+        # facet area: da/dh_t = (h_{t+1} - h_{t-1}) x A_hat / 2 on every ring vertex
         a = area[f]
         c = wf[f] + ws[i] + ws[j]
         if a <= zero_tol or c == 0.0:
             continue
-        n0 = c * avec[f, 0] / a
-        n1 = c * avec[f, 1] / a
-        n2 = c * avec[f, 2] / a
+        n0 = 0.5 * c * avec[f, 0] / a
+        n1 = 0.5 * c * avec[f, 1] / a
+        n2 = 0.5 * c * avec[f, 2] / a
         s0 = ptr[f]
         L = ptr[f + 1] - s0
         for k in range(L):
             T = src[ring[s0 + k]]
             hn = src[ring[s0 + (k + 1) % L]]
             hp = src[ring[s0 + (k - 1 + L) % L]]
-            g0, g1, g2 = _cross(0.5 * (H[hn, 0] - H[hp, 0]), 0.5 * (H[hn, 1] - H[hp, 1]),
-                                0.5 * (H[hn, 2] - H[hp, 2]), n0, n1, n2)
-            r0 = g0
-            r1 = g1
-            r2 = g2
-            for q in range(1, 4):
-                coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
-                pk = S[T, q]
-                c0 = coef * (P[pk, 0] - H[T, 0])
-                c1 = coef * (P[pk, 1] - H[T, 1])
-                c2 = coef * (P[pk, 2] - H[T, 2])
-                r0 -= c0
-                r1 -= c1
-                r2 -= c2
-                o = idx[pk]
-                g[o, 0] += c0
-                g[o, 1] += c1
-                g[o, 2] += c2
-            o = idx[S[T, 0]]
-            g[o, 0] += r0
-            g[o, 1] += r1
-            g[o, 2] += r2
+            g0, g1, g2 = _cross(H[hn, 0] - H[hp, 0], H[hn, 1] - H[hp, 1], H[hn, 2] - H[hp, 2], n0, n1, n2)
+            gh[T, 0] += g0
+            gh[T, 1] += g1
+            gh[T, 2] += g2
+    # dh/dp_k = U_k (p_k - h)^T (k = 1..3), dh/dp_0 = I - sum_k dh/dp_k; images fold onto originals
+    for T in range(H.shape[0]):
+        g0 = gh[T, 0]
+        g1 = gh[T, 1]
+        g2 = gh[T, 2]
+        if g0 == 0.0 and g1 == 0.0 and g2 == 0.0:
+            continue
+        r0 = g0
+        r1 = g1
+        r2 = g2
+        for q in range(1, 4):
+            coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
+            pk = S[T, q]
+            c0 = coef * (P[pk, 0] - H[T, 0])
+            c1 = coef * (P[pk, 1] - H[T, 1])
+            c2 = coef * (P[pk, 2] - H[T, 2])
+            r0 -= c0
+            r1 -= c1
+            r2 -= c2
+            o = idx[pk]
+            g[o, 0] += c0
+            g[o, 1] += c1
+            g[o, 2] += c2
+        o = idx[S[T, 0]]
+        g[o, 0] += r0
+        g[o, 1] += r1
+        g[o, 2] += r2
     return g
