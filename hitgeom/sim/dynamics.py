@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 
 from ..geometry import Tessellation, tessellate
 from .energy import energy_of
@@ -73,11 +74,46 @@ def rotate_polarity(polarity: np.ndarray, noise: np.ndarray) -> np.ndarray:
     With ``w = noise - (noise.n) n`` and ``theta = |w|``: ``n' = n cos(theta) + w/theta sin(theta)``
     (a rotation by theta about ``n x w``).
     """
-    w = noise - np.einsum("ij,ij->i", noise, polarity)[:, None] * polarity
-    theta = np.linalg.norm(w, axis=1)
-    safe = np.where(theta > 0, theta, 1.0)
-    out = polarity * np.cos(theta)[:, None] + w * (np.sin(theta) / safe)[:, None]
-    return out / np.linalg.norm(out, axis=1, keepdims=True)  # rounding only
+    out = np.empty_like(polarity, dtype=np.float64)
+    _rotate(np.ascontiguousarray(polarity, dtype=np.float64), np.ascontiguousarray(noise, dtype=np.float64), out)
+    return out
+
+
+@njit(cache=True)
+def _rotate(polarity, noise, out):
+    for i in range(polarity.shape[0]):
+        dot = noise[i, 0] * polarity[i, 0] + noise[i, 1] * polarity[i, 1] + noise[i, 2] * polarity[i, 2]
+        w0 = noise[i, 0] - dot * polarity[i, 0]
+        w1 = noise[i, 1] - dot * polarity[i, 1]
+        w2 = noise[i, 2] - dot * polarity[i, 2]
+        theta = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        c = np.cos(theta)
+        s = np.sin(theta) / theta if theta > 0 else 0.0
+        o0 = polarity[i, 0] * c + w0 * s
+        o1 = polarity[i, 1] * c + w1 * s
+        o2 = polarity[i, 2] * c + w2 * s
+        r = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)  # rounding only
+        out[i, 0] = o0 / r
+        out[i, 1] = o1 / r
+        out[i, 2] = o2 / r
+
+
+@njit(cache=True)
+def _advance(positions, images, polarity, f, v0, dt, box):
+    """Euler step of the positions, wrapped into the box, with the box crossings counted."""
+    n = positions.shape[0]
+    wrapped = np.empty((n, 3))
+    crossed = np.empty((n, 3), dtype=np.int64)
+    for i in range(n):
+        for d in range(3):
+            x = positions[i, d] + dt * (v0 * polarity[i, d] + f[i, d])
+            c = np.floor(x / box[d])
+            w = x - c * box[d]
+            if w >= box[d]:
+                w = 0.0  # rounding of tiny negatives
+            wrapped[i, d] = w
+            crossed[i, d] = images[i, d] + int(c)
+    return wrapped, crossed
 
 
 def forces(state: State, params: SimParams, engine=None):
@@ -100,15 +136,13 @@ def step(state: State, params: SimParams, rng: np.random.Generator, engine=None)
     """One Euler-Maruyama step; returns ``(new_state, info)`` where ``info`` describes the
     state the step started from. ``engine`` as in :func:`forces`."""
     f, info = forces(state, params, engine)
-    moved = state.positions + params.dt * (params.v0 * state.polarity + f)
-    crossed = np.floor(moved / state.box).astype(np.int64)
-    wrapped = moved - crossed * state.box
-    wrapped[wrapped >= state.box] = 0.0  # rounding of tiny negatives
+    wrapped, images = _advance(state.positions, np.asarray(state.images, dtype=np.int64), state.polarity, f,
+                               float(params.v0), float(params.dt), np.asarray(state.box, dtype=np.float64))
     noise = rng.normal(size=state.polarity.shape) * np.sqrt(2.0 * params.Dr * params.dt)
     new = replace(
         state,
         positions=wrapped,
-        images=state.images + crossed,
+        images=images,
         polarity=rotate_polarity(state.polarity, noise),
         step=state.step + 1,
         time=(state.step + 1) * params.dt,
