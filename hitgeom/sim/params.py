@@ -49,10 +49,11 @@ class SimParams:
     interactions : bool
         False turns the Voronoi forces off (free self-propelled particles, a test).
     kinetic : bool
-        Keep the Delaunay triangulation between steps and repair it by flips
-        (:class:`hitgeom.geometry.kinetic.KineticTriangulation`) instead of rebuilding it; the
-        forces are those of a fresh build to ~1e-12. It is rebuilt at every checkpoint, so a
-        resumed run stays bit for bit the same.
+        Keep the Delaunay triangulation between steps and repair it by flips and local
+        re-triangulation (:class:`hitgeom.geometry.kinetic.KineticTriangulation`) instead of
+        rebuilding it (the default: 2-2.5x faster per step at N = 512-32768, see
+        docs/performance.md); the forces are those of a fresh build to ~1e-12. It is rebuilt at
+        every checkpoint, so a resumed run stays bit for bit the same. False rebuilds every step.
     """
 
     n: int = 512
@@ -70,7 +71,7 @@ class SimParams:
     trajectory_every: int = 1000
     checkpoint_every: int = 1000
     interactions: bool = True
-    kinetic: bool = False
+    kinetic: bool = True
 
     def __post_init__(self):
         def fail(msg):
