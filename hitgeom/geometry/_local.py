@@ -39,23 +39,28 @@ FAIL_VERTEX = 5  # a vertex of the region is in no new tetrahedron
 FAIL_FLAT = 6  # a new tetrahedron is flat in the global coordinates
 FAIL_CAPACITY = 7
 
-#: largest region (tetrahedra) handled
-MAX_REGION = 20000
+#: largest region (tetrahedra, and vertices) handled
+MAX_REGION = 4096
 
 
 @njit(cache=True)
-def _region(S, NB, n_tets, seeds, rings, vt, in_r, stamp, vmark):
-    """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array."""
+def _region(S, NB, seeds, rings, in_r, stamp, vmark):
+    """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array;
+    tetrahedra on super-vertices are left out. Marks them ``in_r[t] = stamp``."""
     R = np.empty(MAX_REGION, dtype=np.int64)
     r = 0
-    verts = np.empty(4 * MAX_REGION, dtype=np.int64)
+    verts = np.empty(MAX_REGION, dtype=np.int64)
+    home = np.empty(MAX_REGION, dtype=np.int64)  # a tetrahedron that holds the vertex
     nv = 0
+    if 4 * seeds.shape[0] > MAX_REGION:
+        return R[:0], -1
     for s in seeds:
         for x in range(4):
             v = S[s, x]
             if vmark[v] != stamp:
                 vmark[v] = stamp
                 verts[nv] = v
+                home[nv] = s
                 nv += 1
     first = 0
     queue = np.empty(MAX_REGION, dtype=np.int64)
@@ -63,9 +68,7 @@ def _region(S, NB, n_tets, seeds, rings, vt, in_r, stamp, vmark):
         stop = nv
         for vi in range(first, stop):
             v = verts[vi]
-            t0 = vt[v]
-            if t0 < 0:
-                return R[:0], -1
+            t0 = home[vi]
             # the star of v: flood over the faces that contain v
             head = 0
             tail = 0
@@ -117,8 +120,11 @@ def _region(S, NB, n_tets, seeds, rings, vt, in_r, stamp, vmark):
                 for x in range(4):
                     v = S[t, x]
                     if vmark[v] != stamp:
+                        if nv == verts.shape[0]:
+                            return R[:0], -1
                         vmark[v] = stamp
                         verts[nv] = v
+                        home[nv] = t
                         nv += 1
     return R[:r], r
 
@@ -134,33 +140,106 @@ def _key(a, b, c, m):
     return (a * m + b) * m + c
 
 
-@njit(cache=True)
-def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
-    """Cut out the region around the tetrahedra ``seeds`` and fill it with the Delaunay
-    tetrahedra of its vertices.
+def workspace(cap: int, n_vertices: int):
+    """Marks that :func:`retriangulate` reuses across calls, so that no call costs O(all
+    tetrahedra): (tetrahedron marks, vertex marks), int64."""
+    return np.zeros(cap, dtype=np.int64), np.zeros(n_vertices, dtype=np.int64)
 
-    Returns ``(status, n_tets, new)``: on OK the arrays hold the new region and ``new`` lists
-    its tetrahedra (slots); on failure the arrays are unchanged.
+
+@njit(cache=True)
+def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
+    """Re-triangulate the damage around the tetrahedra ``seeds``, one cluster at a time (the
+    seeds whose regions overlap), each with the stars of its vertices (``rings`` = 1) or, where
+    that does not fit, of all their vertices (``rings`` = 2).
+
+    ``tmark`` (>= capacity) and ``vmark`` (>= vertices) come from :func:`workspace`; ``stamp``
+    exceeds every stamp used on them before.
+
+    Returns ``(status, n_tets, new, stamp)``: ``new`` lists the slots of the new tetrahedra,
+    ``stamp`` the last stamp used. On failure the clusters done so far stay done (the arrays are
+    a triangulation) and the caller rebuilds.
     """
+    pending = seeds.copy()
+    done = np.zeros(pending.shape[0], dtype=np.bool_)
+    new = np.empty(64, dtype=np.int64)
+    n_new = 0
+    for i in range(pending.shape[0]):
+        if done[i] or pending[i] >= n_tets:
+            continue
+        cluster = np.empty(pending.shape[0], dtype=np.int64)
+        cluster[0] = pending[i]
+        nc = 1
+        done[i] = True
+        while True:  # gather the seeds inside the cluster's region
+            stamp += 2
+            _, r = _region(S, NB, cluster[:nc], 1, tmark, stamp, vmark)
+            if r <= 0:
+                break
+            grew = False
+            for j in range(pending.shape[0]):
+                t = pending[j]
+                if done[j] or t >= n_tets:
+                    continue
+                # in the region or touching it: the outside of a region must be intact
+                near = tmark[t] == stamp
+                for k in range(4):
+                    if NB[t, k] >= 0 and tmark[NB[t, k]] == stamp:
+                        near = True
+                if near:
+                    done[j] = True
+                    cluster[nc] = pending[j]
+                    nc += 1
+                    grew = True
+            if not grew:
+                break
+        status = FAIL_CAPACITY
+        for rings in (1, 2):
+            stamp += 2
+            status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, stamp,
+                                         pending, new[:n_new])
+            if status == OK:
+                break
+        if status != OK:
+            # the damage may reach further than the cluster: all that is left in one region
+            for j in range(pending.shape[0]):
+                if not done[j] and pending[j] < n_tets:
+                    done[j] = True
+                    cluster[nc] = pending[j]
+                    nc += 1
+            for rings in (1, 2):
+                stamp += 2
+                status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, stamp,
+                                             pending, new[:n_new])
+                if status == OK:
+                    break
+        if status != OK:
+            return status, n_tets, new[:n_new].copy(), stamp
+        for t in made:
+            if n_new == new.shape[0]:
+                grown = np.empty(2 * n_new, dtype=np.int64)
+                grown[:n_new] = new[:n_new]
+                new = grown
+            new[n_new] = t
+            n_new += 1
+    return OK, n_tets, new[:n_new].copy(), stamp
+
+
+@njit(cache=True)
+def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, stamp, pending, made):
+    """One region: cut out the stars around ``seeds`` and fill them with the Delaunay
+    tetrahedra of their vertices. Slots moved by the compaction are renamed in ``pending`` and
+    ``made`` too. Returns ``(status, n_tets, new)``; on failure the arrays are unchanged."""
     cap = S.shape[0]
     m_v = V.shape[0]
-    # vertex -> one tetrahedron holding it
-    vt = np.full(m_v, -1, dtype=np.int64)
-    for t in range(n_tets):
-        if S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4:
-            for x in range(4):
-                vt[S[t, x]] = t
     empty = np.empty(0, dtype=np.int64)
     for t in seeds:
         if S[t, 0] < 4 or S[t, 1] < 4 or S[t, 2] < 4 or S[t, 3] < 4:
             return FAIL_SUPER, n_tets, empty
-    in_r = np.zeros(n_tets, dtype=np.int64)
-    vmark = np.zeros(m_v, dtype=np.int64)
-    R, r = _region(S, NB, n_tets, seeds, rings, vt, in_r, 1, vmark)
+    in_r = tmark
+    R, r = _region(S, NB, seeds, rings, in_r, stamp, vmark)
     if r <= 0:
         return FAIL_CAPACITY, n_tets, empty
-    # vertices of the region (global ids) and their local numbers (4 + position)
-    loc = np.full(m_v, -1, dtype=np.int64)
+    # vertices of the region (global ids); local number 4 + position
     W = np.empty(4 * r, dtype=np.int64)
     w = 0
     for i in range(r):
@@ -169,11 +248,13 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
             v = S[t, x]
             if v < 4:
                 return FAIL_SUPER, n_tets, empty
-            if loc[v] < 0:
-                loc[v] = 4 + w
+            if vmark[v] != stamp + 1:
+                vmark[v] = stamp + 1
                 W[w] = v
                 w += 1
     # boundary faces: (tet in R, its face k, the outside tet, that face's index there)
+    f = np.empty(3, dtype=np.int64)
+    g = np.empty(3, dtype=np.int64)
     bt = np.empty(4 * r, dtype=np.int64)
     bk = np.empty(4 * r, dtype=np.int64)
     bo = np.empty(4 * r, dtype=np.int64)
@@ -184,7 +265,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
         t = R[i]
         for k in range(4):
             n = NB[t, k]
-            if n >= 0 and in_r[n] == 1:
+            if n >= 0 and in_r[n] == stamp:
                 continue
             if n < 0:
                 return FAIL_SUPER, n_tets, empty
@@ -198,7 +279,6 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
             bk[nb_] = k
             bo[nb_] = n
             bj[nb_] = j
-            f = np.empty(3, dtype=np.int64)
             q = 0
             for x in range(4):
                 if x != k:
@@ -247,7 +327,6 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
         if SL[T, 0] < 4 or SL[T, 1] < 4 or SL[T, 2] < 4 or SL[T, 3] < 4:
             continue
         for k in range(4):
-            g = np.empty(3, dtype=np.int64)
             q = 0
             for x in range(4):
                 if x != k:
@@ -351,6 +430,12 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, rings):
             for qi in range(nq):
                 if new[qi] == L:
                     new[qi] = d
+            for qi in range(pending.shape[0]):
+                if pending[qi] == L:
+                    pending[qi] = d
+            for qi in range(made.shape[0]):
+                if made[qi] == L:
+                    made[qi] = d
             S[L, 0] = -1
             n_tets -= 1
         while n_tets > 0 and S[n_tets - 1, 0] == -1:

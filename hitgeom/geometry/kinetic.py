@@ -76,6 +76,8 @@ class KineticTriangulation:
         self.last_flips = 0
         self._streak = 0
         self._skip = 0
+        self._work = None
+        self._stamp = 0
 
     def reset(self) -> None:
         """Forget the kept triangulation (and the back-off): the next call rebuilds it from
@@ -150,15 +152,22 @@ class KineticTriangulation:
                 return FL.OK
             if len(damaged) == 0:
                 return f"flips:{status}"
-            for rings in (1, 2):
-                local, n_tets, start = LR.retriangulate(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, damaged, rings)
-                if local == LR.OK:
-                    break
+            tmark, vmark = self._workspace()
+            local, st.n_tets, start, self._stamp = LR.retriangulate(st.V, st.S, st.NB, st.C, st.R2, st.n_tets,
+                                                                    damaged, tmark, vmark, self._stamp + 2)
             if local != LR.OK:
                 return f"local:{local}"
-            st.n_tets = n_tets
             self.counters["local_rebuilds"] += 1
         return "local-rounds"
+
+    def _workspace(self):
+        """The marks of the local re-triangulation, sized to the live state (images inserted
+        since the rebuild grow the vertices)."""
+        st = self.state
+        if self._work is None or len(self._work[0]) < st.S.shape[0] or len(self._work[1]) < len(st.V):
+            self._work = LR.workspace(st.S.shape[0], len(st.V) + 256)
+            self._stamp = 0
+        return self._work
 
     def _why(self, reason: str) -> bool:
         self.reasons[reason] = self.reasons.get(reason, 0) + 1
