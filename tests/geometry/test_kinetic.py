@@ -12,7 +12,9 @@ from hitgeom.sim.initial import initial_state
 from hitgeom.sim.run import _generators
 
 
-def _compare(kt, positions, box, types, s0=5.5, sigma=1.0):
+def _compare(kt, positions, box, types, s0=5.5, sigma=1.0, ftol=1e-11):
+    """The kinetic tessellation of ``positions`` against a fresh build; returns the largest force
+    difference over the largest force."""
     a = kt.tessellate(positions, gradients=True)
     b = tessellate(positions, box, gradients=True)
     np.testing.assert_allclose(a.volumes, b.volumes, rtol=1e-11, atol=1e-13)
@@ -21,7 +23,9 @@ def _compare(kt, positions, box, types, s0=5.5, sigma=1.0):
     _, wa = energy_of(a, types, s0=s0, sigma=sigma)
     _, wb = energy_of(b, types, s0=s0, sigma=sigma)
     fa, fb = -a.gradient(*wa), -b.gradient(*wb)
-    assert np.abs(fa - fb).max() <= 1e-11 * np.abs(fb).max()
+    rel = np.abs(fa - fb).max() / np.abs(fb).max()
+    assert rel <= ftol
+    return rel
 
 
 @pytest.mark.parametrize("s0,sigma,initial", [(5.5, 1.0, "bilayer"), (5.2, 0.0, "random"), (5.6, 2.0, "bilayer")])
@@ -43,6 +47,33 @@ def test_dynamics_matches_fresh_builds_every_step(s0, sigma, initial):
     # flips and local re-triangulations do the work: a full rebuild on at most 3 % of steps
     # (the first build included; measured 1-2 of 150)
     assert c["full_rebuilds"] <= 0.03 * c["steps"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("s0,sigma", [(5.5, 1.0), (5.3, 0.3)])
+def test_long_runs_match_fresh_builds_every_step(s0, sigma):
+    """600 steps of a bilayer at N = 216 (fluid with strong tension; near-solid with weak), each
+    step's tessellation and forces compared with a fresh build; the repairs (flips and local
+    re-triangulations) carry the run, full rebuilds stay rare.
+
+    Near-degenerate facets make forces ill-conditioned: two fresh builds of the same points in
+    another order differ by up to 5e-12 of the largest force here (median 3e-13), and the
+    kinetic tessellation by up to 1.3e-11 (median 3e-13). A wrong triangulation would differ at
+    the percent level."""
+    p = SimParams(n=216, s0=s0, sigma=sigma, initial="bilayer", seed=11)
+    ri, rd = _generators(p.seed)
+    pts, types, box = initial_state(p, ri)
+    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    kt = KineticTriangulation(box)
+    for _ in range(100):  # past the initial transient
+        s, _ = step(s, p, rd, kt)
+    kt = KineticTriangulation(box)
+    rel = []
+    for _ in range(600):
+        rel.append(_compare(kt, s.positions, box, types, s0, sigma, ftol=5e-11))
+        s, _ = step(s, p, rd, kt)
+    assert np.median(rel) <= 1e-12
+    assert kt.counters["full_rebuilds"] <= 0.03 * kt.counters["steps"]
 
 
 def test_local_retriangulation_mends_what_flips_cannot():
