@@ -24,8 +24,11 @@ from ._triangulate import (Triangulation, build_bowyer_watson, check_state, inse
 from ._validate import as_points, wrap
 from .tessellation import Tessellation
 
-#: points may drift this many mean spacings from where the last rebuild put them
-DRIFT_LIMIT = 1.0
+#: points may drift this many mean spacings from where the last rebuild put them. The image
+#: check searches every circumsphere within the largest drift of the padding's edge, so its cost
+#: grows with the drift (N = 512 bilayer: 0.35 ms per step at 0.1 spacing, 0.8 ms at 0.6); a
+#: rebuild (~5 ms there) every few hundred steps is cheaper.
+DRIFT_LIMIT = 0.3
 #: damaged regions re-triangulated per step at most (each followed by more flips)
 MAX_LOCAL = 16
 #: after k repairs in a row failed, the next 2^(k-1) - 1 steps (at most this many) rebuild

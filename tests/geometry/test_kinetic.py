@@ -87,12 +87,15 @@ def test_local_retriangulation_mends_what_flips_cannot():
         kt = KineticTriangulation(box)
         kt.tessellate(points)
         q = points.copy()
-        q[rng.integers(200)] += 0.25 * rng.normal(size=3)
+        d = rng.normal(size=3)
+        q[rng.integers(200)] += 0.25 * d / np.linalg.norm(d)  # within the drift limit
         _compare(kt, np.mod(q, box), box, types)
         local += kt.counters["local_rebuilds"]
         full += kt.counters["full_rebuilds"] - 1
-    assert local >= 4  # measured 7 of 20 moves
-    assert full <= 2  # measured 1 (a region on the hull of the image shell)
+    assert local >= 6  # measured 8 of 20 moves (9 more are mended by flips alone)
+    # measured 3: damage on tetrahedra of the shell's hull (super-vertices), or a region whose
+    # boundary is not Delaunay yet; the result is exact either way (compared above)
+    assert full <= 4
 
 
 def test_from_a_lattice_and_with_large_moves():

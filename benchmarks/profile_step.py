@@ -1,0 +1,74 @@
+"""Where the time of a kinetic dynamics step goes, stage by stage.
+
+Usage: python benchmarks/profile_step.py [--n 512] [--steps 100]
+
+A fluid bilayer (s0 = 5.5, sigma = 1) is run 200 steps, then ``--steps`` kinetic steps are timed
+with every stage wrapped in a timer (flip repair, local re-triangulation, image check, the
+triangulation handed to the geometry, facet rings, facet geometry, cell sums, forces, energy);
+"other" is the rest of the step (Python). Printed per step, in ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+
+import numpy as np
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=512)
+    ap.add_argument("--steps", type=int, default=100)
+    args = ap.parse_args(argv)
+
+    from hitgeom.geometry import _kernels as K
+    from hitgeom.geometry import kinetic as KM
+    from hitgeom.sim import SimParams, State, step
+    from hitgeom.sim import dynamics as D
+    from hitgeom.sim.dynamics import random_unit_vectors
+    from hitgeom.sim.initial import initial_state
+    from hitgeom.sim.run import _generators
+
+    n = args.n
+    p = SimParams(n=n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
+    ri, rd = _generators(p.seed)
+    pts, types, box = initial_state(p, ri)
+    s = State(pts, np.zeros((n, 3), dtype=np.int64), random_unit_vectors(n, ri), types, box)
+    engine = KM.KineticTriangulation(box)
+    for _ in range(200):
+        s, _ = step(s, p, rd, engine)
+
+    spent = defaultdict(float)
+
+    def timed(module, name, label):
+        f = getattr(module, name)
+
+        def wrapper(*a, **k):
+            t0 = time.perf_counter()
+            out = f(*a, **k)
+            spent[label] += time.perf_counter() - t0
+            return out
+
+        setattr(module, name, wrapper)
+
+    for module, name, label in [(KM.FL, "repair", "flip repair"), (KM.LR, "retriangulate", "local re-triangulation"),
+                                (KM, "check_state", "absent-image check"), (KM, "insert_images", "image insertion"),
+                                (KM, "triangulation_of", "strip + circumcentres"), (K, "facet_rings", "facet rings"),
+                                (K, "facet_geometry", "facet geometry"), (K, "cell_moments", "cell sums"),
+                                (K, "weighted_gradient", "forces"), (D, "energy_of", "energy")]:
+        timed(module, name, label)
+    t0 = time.perf_counter()
+    for _ in range(args.steps):
+        s, _ = step(s, p, rd, engine)
+    total = time.perf_counter() - t0
+    per = 1e3 / args.steps
+    print(f"N = {n}: {total * per:.2f} ms per kinetic step ({engine.counters})")
+    for label, t in sorted(spent.items(), key=lambda kv: -kv[1]):
+        print(f"  {label:24s} {t * per:7.3f} ms")
+    print(f"  {'other':24s} {(total - sum(spent.values())) * per:7.3f} ms")
+
+
+if __name__ == "__main__":
+    main()
