@@ -123,7 +123,7 @@ def restoring(outdir: Path, *, quick=False, table=None, progress=False, sweep=Fa
 
 
 def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min) -> dict:
-    from .restoring import EPSILONS, NOISE_FLOOR, PAPER_SIGMAS, restoring_sweep
+    from .restoring import EPSILONS, NOISE_FLOOR, restoring_sweep
 
     plt = _agg()
     kw = ({"sigma": (0.16, 0.32), "n_states": 1, "max_iter": 30, "n_cells": 2, "epsilons": EPSILONS[::4]}
@@ -144,7 +144,6 @@ def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min) -> dic
     axes[0].set_xlabel(f"log10 f_R at epsilon = {fr['epsilon'].min():.0e}")
     axes[0].set_ylabel("cells")
     axes[0].legend(fontsize=7)
-    ex = res["exponents"]
     keys = ["sigma", "state", "cell"]
     f = fr.join(sc.set_index(keys)["kind"], on=keys)
     for s in sigmas:
@@ -178,7 +177,7 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
     The runs live in ``OUTDIR/runs/`` and are resumed by the next call with the same
     ``outdir``; ``config`` is a campaign file (``sim/sorting.toml``), ``budget_min`` the
     wall-clock minutes this call may spend (default: until every run is done)."""
-    from .demixing import SORTING_DEFAULTS, read_sorting_config, sorting_campaign
+    from .demixing import SORTING_DEFAULTS, dp_max, read_sorting_config, sorting_campaign
 
     plt = _agg()
     cfg = read_sorting_config(config) if config else dict(SORTING_DEFAULTS)
@@ -194,13 +193,16 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
                      "tau_s": float(g["tau_s"].iloc[0]), "tau_pooled": float(g["tau_pooled"].iloc[0]),
                      "t_over_tau": float(g["t_over_tau"].max()), "dp_start": float(g["demixing"].iloc[0]),
                      "dp_final": float(tail["demixing"].mean()), "msd_final": float(g["msd"].iloc[-1])})
-    summary = pd.DataFrame(rows)
+    # the paper plots DP over the largest DP of its size (flat bilayers, SM "dp_max")
+    top = float(dp_max(sizes=(int(cfg["n"]),))["dp"].mean())
+    summary = pd.DataFrame(rows).assign(dp_max=top)
+    summary["dp_final_over_max"] = summary["dp_final"] / top
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.3))
     for k, (sigma, g) in enumerate(t.groupby("sigma")):
-        axes[0].plot(g["t_over_tau"], g["demixing"], color=f"C{k}", lw=1, label=f"sigma = {sigma:g}")
+        axes[0].plot(g["t_over_tau"], g["demixing"] / top, color=f"C{k}", lw=1, label=f"sigma = {sigma:g}")
         axes[1].loglog(g["time"].iloc[1:], g["msd"].iloc[1:], color=f"C{k}", lw=1)
     axes[0].set_xlabel("t / tau_s")
-    axes[0].set_ylabel("DP")
+    axes[0].set_ylabel(f"DP / DP_max (DP_max = {top:.3f}, N = {cfg['n']})")
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("t (model units)")
     axes[1].set_ylabel("MSD (l0^2)")

@@ -96,6 +96,10 @@ def epsilon_scaling(forces: pd.DataFrame, by=("cell",)) -> pd.DataFrame:
     """Per cell: the slope of log f against log epsilon (1 Hookean, 0 cusp-like), the kind,
     the stiffness f / epsilon at the smallest epsilon and the force at the smallest epsilon.
 
+    ``slope`` is the least-squares slope over all epsilons and decides ``kind`` (below
+    :data:`CUSP_SLOPE`: "cusp", else "hookean"); ``slope_small`` and ``slope_large`` are the
+    local slopes between the two smallest and the two largest epsilons: a kink a distance
+    delta from the minimised position shows as Hookean below delta and constant above it.
     Cells whose restoring force is not positive at every epsilon (an unstable or not quite
     minimised direction) are ``kind = "unstable"``."""
     rows = []
@@ -104,11 +108,15 @@ def epsilon_scaling(forces: pd.DataFrame, by=("cell",)) -> pd.DataFrame:
         e, f = g["epsilon"].to_numpy(float), g["force"].to_numpy(float)
         row = dict(zip(by, key if isinstance(key, tuple) else (key,)))
         if (f <= 0).any():
-            row.update({"slope": np.nan, "kind": "unstable", "stiffness": np.nan, "force_small": f[0]})
+            row.update({"slope": np.nan, "kind": "unstable", "stiffness": np.nan, "force_small": f[0],
+                        "slope_small": np.nan, "slope_large": np.nan})
         else:
-            slope = float(np.polyfit(np.log(e), np.log(f), 1)[0])
+            le, lf = np.log(e), np.log(f)
+            slope = float(np.polyfit(le, lf, 1)[0])
             row.update({"slope": slope, "kind": "cusp" if slope < CUSP_SLOPE else "hookean",
-                        "stiffness": f[0] / e[0], "force_small": f[0]})
+                        "stiffness": f[0] / e[0], "force_small": f[0],
+                        "slope_small": float((lf[1] - lf[0]) / (le[1] - le[0])) if len(e) > 1 else np.nan,
+                        "slope_large": float((lf[-1] - lf[-2]) / (le[-1] - le[-2])) if len(e) > 1 else np.nan})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -186,10 +194,13 @@ PAPER_SIGMAS = (0.16, 0.20, 0.24, 0.28, 0.32)
 NOISE_FLOOR = 1e-4
 
 
-def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, table_dir=None) -> pd.DataFrame:
+def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, table_dir=None,
+                 start_sigma: float | None = None) -> pd.DataFrame:
     """The starting states of :func:`restoring_sweep`: for each target sigma, ``n_states``
     stored calibration snapshots of the grid sigma nearest to it (s0 fixed; the tension is
-    then changed to the target before minimising).
+    then changed to the target before minimising); with ``start_sigma``, the snapshots of
+    that grid sigma for every target instead (a control: the same starting states at every
+    tension).
 
     The snapshots of a grid point are ordered snapshot-major across replicates (snapshot 0 of
     every replicate, then snapshot 1, ...; a run's snapshots are 2500 steps = 25 time units
@@ -204,7 +215,7 @@ def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, tabl
 
     files = snapshot_files(table_dir, s0=s0)
     targets = [float(t) for t in np.atleast_1d(np.asarray(sigma, float))]
-    grids = nearest(files["sigma"], targets)
+    grids = nearest(files["sigma"], targets if start_sigma is None else [start_sigma] * len(targets))
     rows = []
     for target, grid in zip(targets, grids):
         f = files[np.isclose(files["sigma"], grid)].sort_values(["snapshot", "replicate"]).reset_index(drop=True)
@@ -218,7 +229,7 @@ def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, tabl
 
 
 def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: int = 3, table_dir=None,
-                    ftol: float = NOISE_FLOOR, max_iter: int = 3000, epsilons=EPSILONS, n_cells: int = 20,
+                    start_sigma: float | None = None, ftol: float = NOISE_FLOOR, max_iter: int = 3000, epsilons=EPSILONS, n_cells: int = 20,
                     max_wall_s: float | None = None, progress: bool = False) -> dict:
     """Restoring forces versus sigma on several minimised states per sigma (paper SM figure
     SI_bulk), resumable.
@@ -241,6 +252,8 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
         States per sigma.
     table_dir : path, optional
         Calibration table with snapshots (default: the shipped one).
+    start_sigma : float, optional
+        Start every target from the snapshots of this grid sigma (see :func:`sweep_states`).
     ftol : float
         Force tolerance (energy per l0) defining "converged" (the paper's noise floor 1e-4).
     max_iter : int
@@ -263,7 +276,7 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     from .._atomic import atomic_path, write_text_atomic
 
     t0 = time.perf_counter()
-    states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir)
+    states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir, start_sigma=start_sigma)
     sdir = Path(outdir) / "states"
     sdir.mkdir(parents=True, exist_ok=True)
     it = states.itertuples()
@@ -285,31 +298,36 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
                "snapshot": int(st.snapshot), "s0": s0}
         with atomic_path(sdir / f"{st.state}.forces.csv") as tmp:
             fr.assign(**key).to_csv(tmp, index=False)
-        with atomic_path(sdir / f"{st.state}.npz") as tmp:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, positions=pts, types=d["types"], box=d["box"])
+        with atomic_path(sdir / f"{st.state}.npz") as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, positions=pts, types=d["types"], box=d["box"])
         write_text_atomic(sdir / f"{st.state}.json",
                           json.dumps({**key, **row, "ftol": ftol, "max_iter": max_iter,
                                       "seconds": time.perf_counter() - t1}, indent=1))
     return sweep_tables(outdir)
 
 
-def scaling_exponents(forces: pd.DataFrame, scaling: pd.DataFrame, by=("sigma",)) -> pd.DataFrame:
-    """The epsilon-scaling of the mean restoring force, per group and kind of cell.
+def scaling_exponents(forces: pd.DataFrame, scaling: pd.DataFrame, by=("sigma",), floor: float = NOISE_FLOOR
+                      ) -> pd.DataFrame:
+    """The epsilon-scaling of the mean restoring force, per group and class of cells.
 
-    For every group (default: per sigma) and kind ("all" stable cells, "cusp", "hookean"), the
-    slope of log <f> against log epsilon over the epsilons (0: constant force, cusp-like; 1:
-    Hookean), with ``mean_force_small`` (<f> at the smallest epsilon, energy per l0) and
-    ``n_cells``. Unstable cells (a non-positive f at some epsilon) are left out.
+    For every group (default: per sigma) and class of cells -- "all" stable cells, "cusp" and
+    "hookean" (:func:`epsilon_scaling`'s kind), "above_floor" and "below_floor" (force at the
+    smallest epsilon above / at most ``floor``: the paper's two peaks of the force
+    distribution) -- the slope of log <f> against log epsilon over the epsilons (0: constant
+    force, cusp-like; 1: Hookean), with ``mean_force_small`` (<f> at the smallest epsilon,
+    energy per l0) and ``n_cells``. Unstable cells (a non-positive f at some epsilon) are
+    left out.
     """
     keys = list(by) + ["state", "cell"]
-    kinds = scaling.set_index(keys)["kind"]
-    f = forces.join(kinds, on=keys)
+    cls = scaling.set_index(keys)[["kind", "force_small"]]
+    f = forces.join(cls, on=keys)
     f = f[f["kind"] != "unstable"]
     rows = []
     for grp, g in f.groupby(list(by)):
         grp = grp if isinstance(grp, tuple) else (grp,)
-        for kind, h in [("all", g)] + [(k, g[g["kind"] == k]) for k in ("cusp", "hookean")]:
+        classes = [("all", g)] + [(k, g[g["kind"] == k]) for k in ("cusp", "hookean")]
+        classes += [("above_floor", g[g["force_small"] > floor]), ("below_floor", g[g["force_small"] <= floor])]
+        for kind, h in classes:
             m = h.groupby("epsilon")["force"].mean()
             row = dict(zip(by, grp), kind=kind, n_cells=int(h.groupby(["state", "cell"]).ngroups))
             if len(m) >= 2 and (m > 0).all():
@@ -331,7 +349,8 @@ def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
         ``scaling`` (:func:`epsilon_scaling` per state and cell, with ``above_floor``: the
         force at the smallest epsilon exceeds ``floor``, the paper's "higher peak"),
         ``summary`` (per sigma: states, fraction converged (max |F| <= the run's ftol), fraction
-        whose rms |F| is at most ``floor``, cells, cusp / Hookean / unstable counts, fraction
+        whose rms |F| is at most ``floor``, cells, cusp / Hookean / unstable counts,
+        ``n_cusp_small_eps`` (cells whose force is flat between the two smallest epsilons), fraction
         above the floor, median max |F| and rms |F| of the minimised states, median slope)
         and ``exponents`` (:func:`scaling_exponents` per sigma and kind).
     """
@@ -355,8 +374,9 @@ def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
                      "fraction_rms_below_floor": float((m["rms_force"] <= floor).mean()),
                      "n_cells": len(sc), **{f"n_{k}": int(counts.get(k, 0)) for k in ("cusp", "hookean", "unstable")},
                      "fraction_cusp": float((sc["kind"] == "cusp").mean()),
+                     "n_cusp_small_eps": int((sc["slope_small"] < CUSP_SLOPE).sum()),
                      "fraction_above_floor": float(sc["above_floor"].mean()),
                      "median_max_force": float(m["max_force"].median()), "median_rms_force": float(m["rms_force"].median()),
                      "median_slope": float(sc["slope"].median())})
     return {"minimisations": mins, "forces": forces, "scaling": scaling, "summary": pd.DataFrame(rows),
-            "exponents": scaling_exponents(forces, scaling)}
+            "exponents": scaling_exponents(forces, scaling, floor=floor)}

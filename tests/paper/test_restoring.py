@@ -62,6 +62,14 @@ def test_epsilon_scaling_on_synthetic_forces():
     assert sc.loc[0, "kind"] == "hookean" and sc.loc[0, "stiffness"] == pytest.approx(3.0)
     assert sc.loc[1, "kind"] == "cusp" and sc.loc[1, "force_small"] == pytest.approx(0.2)
     assert sc.loc[2, "kind"] == "unstable"
+    assert sc.loc[0, "slope_small"] == pytest.approx(1.0) and sc.loc[1, "slope_large"] == pytest.approx(0.0)
+
+
+def test_a_kink_off_the_minimum_is_hookean_below_its_distance_and_flat_above():
+    e = np.geomspace(1e-6, 1e-2, 9)
+    delta = 1e-4  # f = k eps up to the kink, then its constant
+    sc = epsilon_scaling(pd.DataFrame({"cell": 0, "epsilon": e, "force": np.minimum(e, delta)})).iloc[0]
+    assert sc["slope_small"] == pytest.approx(1.0) and sc["slope_large"] == pytest.approx(0.0)
 
 
 def test_sweep_states_take_the_nearest_grid_sigma():
@@ -71,6 +79,8 @@ def test_sweep_states_take_the_nearest_grid_sigma():
     # the grid point's 4 snapshots are dealt out in turn: 0.16 gets 0-2, 0.24 gets 3, 0 and 1
     by = st.groupby("sigma")["snapshot"].apply(list).to_dict()
     assert by[0.16] == [0, 1, 2] and by[0.24] == [3, 0, 1] and by[0.32] == [0, 1, 2]
+    control = sweep_states((0.16, 0.32), n_states=2, start_sigma=0.3)
+    assert (control["grid_sigma"] == 0.3).all() and control["state"].is_unique
 
 
 def test_restoring_sweep_writes_each_state_and_resumes(tmp_path):
@@ -99,3 +109,6 @@ def test_scaling_exponents_of_synthetic_cusps_and_springs():
     assert ex.loc["cusp", "mean_force_small"] == pytest.approx(0.06)
     assert ex.loc["hookean", "exponent"] == pytest.approx(1.0)
     assert 0.0 < ex.loc["all", "exponent"] < 0.1
+    # the two peaks of the paper's force distribution: above and below the noise floor 1e-4
+    assert ex.loc["above_floor", "n_cells"] == 2 and ex.loc["below_floor", "n_cells"] == 1
+    assert ex.loc["below_floor", "exponent"] == pytest.approx(1.0)
