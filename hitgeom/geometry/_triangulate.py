@@ -200,6 +200,9 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
             return None
         if n_bad == 0:
             if full:
+                # tetrahedra along a Morton curve: the passes over rings and faces hit the cache
+                renum = BW.reorder(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, st.lo, st.hi - st.lo)
+                st.last = int(renum[st.last])
                 return st
             full = True
             continue
