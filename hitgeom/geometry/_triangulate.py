@@ -220,7 +220,7 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
 def triangulation_of(st: BWState) -> Triangulation:
     """The Triangulation (super-vertices stripped) of a live Bowyer-Watson state."""
     S2, NB2 = _strip_super(st.S, st.NB, st.n_tets)
-    P = np.ascontiguousarray(st.V[4:])
+    P = st.V[4:].copy()  # the live state moves its points in place: a tessellation keeps its own
     H, U, D, E = K.circumcentres(P, S2)
     src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)
     return _finish(P, st.idx, st.shifts, S2, NB2, H, U, src, st.width, "bowyer-watson", st.n_added)

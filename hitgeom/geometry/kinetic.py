@@ -16,6 +16,7 @@ rebuild, so the result is always the triangulation a fresh build would give.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from . import _flips as FL
 from . import _local as LR
@@ -35,6 +36,28 @@ MAX_LOCAL = 16
 #: without trying: where repairs keep failing (slivers at a tense interface) the engine costs
 #: what a fresh build costs instead of a failed repair plus a fresh build
 MAX_BACKOFF = 31
+
+
+@njit(cache=True)
+def _follow(points, X, X0, box):
+    """Move the followed positions ``X`` (in place) to ``points`` by the nearest periodic
+    displacement; returns the largest drift from ``X0`` along any axis."""
+    drift = 0.0
+    for i in range(X.shape[0]):
+        for d in range(3):
+            step = points[i, d] - X[i, d]
+            step -= box[d] * np.round(step / box[d])
+            X[i, d] += step
+            drift = max(drift, abs(X[i, d] - X0[i, d]))
+    return drift
+
+
+@njit(cache=True)
+def _place_images(V, X, idx, shifts, box):
+    """Every extended point (rows 4.. of ``V``) at its original's position plus its shift."""
+    for m in range(idx.shape[0]):
+        for d in range(3):
+            V[4 + m, d] = X[idx[m], d] + shifts[m, d] * box[d]
 
 
 class KineticTriangulation:
@@ -112,13 +135,10 @@ class KineticTriangulation:
 
     def _advance(self, points) -> bool:
         st, box = self.state, self.box
-        d = np.asarray(points, float) - self.X
-        d -= box * np.round(d / box)
-        self.X = self.X + d
-        drift = float(np.abs(self.X - self.X0).max())
+        drift = _follow(np.ascontiguousarray(points, dtype=np.float64), self.X, self.X0, box)
         if drift > DRIFT_LIMIT * self.spacing:
             return self._why("drift")
-        st.V[4:] = self.X[st.idx] + st.shifts * box
+        _place_images(st.V, self.X, st.idx, st.shifts, box)
         status = self._repair()
         if status != FL.OK:
             return self._why(status)
@@ -202,7 +222,7 @@ class KineticTriangulation:
         """
         tri = self.triangulate(points)
         frame = self.X if self.state is not None else wrap(as_points(points), self.box)
-        t = Tessellation(np.ascontiguousarray(frame), self.box, triangulation=tri)
+        t = Tessellation(np.array(frame, dtype=np.float64), self.box, triangulation=tri)  # X moves in place
         if gradients:
             t.compute_gradients()
         return t

@@ -154,3 +154,15 @@ def test_repeated_failures_back_off_to_fresh_builds_and_stay_exact():
     _compare(kt, p + 1e-4, box, types)  # a small move is repaired again at once
     assert kt.reasons.get("skipped") == 12 - tried
     assert kinetic.MAX_BACKOFF >= 1
+
+
+def test_a_kept_tessellation_is_not_changed_by_later_steps():
+    """The engine moves its points in place; a tessellation it returned earlier keeps its own
+    (its lazily computed centroids are those of its own points)."""
+    p, box = data.random_points(64, seed=7)
+    kt = KineticTriangulation(box)
+    first = kt.tessellate(p)
+    frozen = first.points.copy()
+    kt.tessellate(np.mod(p + 0.01, box))
+    np.testing.assert_array_equal(first.points, frozen)
+    np.testing.assert_allclose(first.centroids % box, tessellate(p, box).centroids % box, atol=1e-12)
