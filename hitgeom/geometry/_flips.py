@@ -200,9 +200,9 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             p1 = f[(odd + 1) % 3]
             r = f[(odd + 2) % 3]
             m = _face_nb(S, NB, t, r)  # across (a, p0, p1)
-            if m < 0 or _face_nb(S, NB, n, r) != m:
+            if m < 0 or _face_nb(S, NB, n, r) != m or R2[m] < 0.0:
                 rec, n_rec = _push(rec, n_rec, t)
-                continue  # edge p0-p1 has degree > 3: not flippable now
+                continue  # edge p0-p1 has degree > 3, or the third tet is damaged: not now
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
             t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
             t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)

@@ -39,31 +39,44 @@ FAIL_VERTEX = 5  # a vertex of the region is in no new tetrahedron
 FAIL_FLAT = 6  # a new tetrahedron is flat in the global coordinates
 FAIL_CAPACITY = 7
 
-#: largest region (tetrahedra, and vertices) handled
-MAX_REGION = 4096
+#: largest region (tetrahedra) handled: damage along a tense interface can be one connected
+#: region of thousands of tetrahedra (N = 4096: ~3000 for 39 inverted slivers), still far
+#: cheaper to fill than a full rebuild
+MAX_REGION = 100000
+
+
+@njit(cache=True, inline="always")
+def _grown(arr, n):
+    """``arr`` with room for more than ``n`` entries (doubled when full)."""
+    if n < arr.shape[0]:
+        return arr
+    out = np.empty(2 * arr.shape[0], dtype=arr.dtype)
+    out[:n] = arr[:n]
+    return out
 
 
 @njit(cache=True)
 def _region(S, NB, seeds, rings, in_r, stamp, vmark):
     """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array;
-    tetrahedra on super-vertices are left out. Marks them ``in_r[t] = stamp``."""
-    R = np.empty(MAX_REGION, dtype=np.int64)
+    tetrahedra on super-vertices are left out. Marks them ``in_r[t] = stamp``. Returns
+    ``(R, r)``, r = -1 past MAX_REGION tetrahedra."""
+    R = np.empty(256, dtype=np.int64)
     r = 0
-    verts = np.empty(MAX_REGION, dtype=np.int64)
-    home = np.empty(MAX_REGION, dtype=np.int64)  # a tetrahedron that holds the vertex
+    verts = np.empty(256, dtype=np.int64)
+    home = np.empty(256, dtype=np.int64)  # a tetrahedron that holds the vertex
     nv = 0
-    if 4 * seeds.shape[0] > MAX_REGION:
-        return R[:0], -1
     for s in seeds:
         for x in range(4):
             v = S[s, x]
             if vmark[v] != stamp:
                 vmark[v] = stamp
+                verts = _grown(verts, nv)
+                home = _grown(home, nv)
                 verts[nv] = v
                 home[nv] = s
                 nv += 1
     first = 0
-    queue = np.empty(MAX_REGION, dtype=np.int64)
+    queue = np.empty(256, dtype=np.int64)
     for ring in range(rings):
         stop = nv
         for vi in range(first, stop):
@@ -74,8 +87,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
             tail = 0
             if in_r[t0] != stamp:
                 in_r[t0] = stamp
-                if r == MAX_REGION:
-                    return R[:0], -1
+                R = _grown(R, r)
                 R[r] = t0
                 r += 1
             queue[tail] = t0
@@ -103,16 +115,16 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
                             break
                     if dup:
                         continue
-                    if tail == MAX_REGION:
-                        return R[:0], -1
+                    queue = _grown(queue, tail)
                     queue[tail] = n
                     tail += 1
                     if in_r[n] != stamp:
                         in_r[n] = stamp
-                        if r == MAX_REGION:
-                            return R[:0], -1
+                        R = _grown(R, r)
                         R[r] = n
                         r += 1
+            if r > MAX_REGION:
+                return R[:0], -1
         if ring + 1 < rings:
             first = stop
             for i in range(r):
@@ -120,9 +132,9 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
                 for x in range(4):
                     v = S[t, x]
                     if vmark[v] != stamp:
-                        if nv == verts.shape[0]:
-                            return R[:0], -1
                         vmark[v] = stamp
+                        verts = _grown(verts, nv)
+                        home = _grown(home, nv)
                         verts[nv] = v
                         home[nv] = t
                         nv += 1
