@@ -1,8 +1,8 @@
 """Where the time of a kinetic dynamics step goes, stage by stage.
 
-Usage: python benchmarks/profile_step.py [--n 512] [--steps 100]
+Usage: python benchmarks/profile_step.py [--n 512] [--steps 100] [--warmup 200]
 
-A fluid bilayer (s0 = 5.5, sigma = 1) is run 200 steps, then ``--steps`` kinetic steps are timed
+A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps, then ``--steps`` kinetic steps are timed
 with every stage wrapped in a timer (flip repair, local re-triangulation, image check, the
 triangulation handed to the geometry, facet rings, facet geometry, cell sums, forces, energy);
 "other" is the rest of the step (Python). Printed per step, in ms.
@@ -21,6 +21,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--warmup", type=int, default=200)
     args = ap.parse_args(argv)
 
     from hitgeom.geometry import _kernels as K
@@ -37,7 +38,7 @@ def main(argv=None):
     pts, types, box = initial_state(p, ri)
     s = State(pts, np.zeros((n, 3), dtype=np.int64), random_unit_vectors(n, ri), types, box)
     engine = KM.KineticTriangulation(box)
-    for _ in range(200):
+    for _ in range(args.warmup):
         s, _ = step(s, p, rd, engine)
 
     spent = defaultdict(float)

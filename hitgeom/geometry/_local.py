@@ -62,6 +62,18 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
     ``(R, r)``, r = -1 past MAX_REGION tetrahedra."""
     R = np.empty(256, dtype=np.int64)
     r = 0
+    if rings == 0:  # the seeds and their face neighbours only (a sliver and its four)
+        for s in seeds:
+            for q in range(5):
+                t = s if q == 4 else NB[s, q]
+                if t < 0 or S[t, 0] < 4 or S[t, 1] < 4 or S[t, 2] < 4 or S[t, 3] < 4:
+                    continue
+                if in_r[t] != stamp:
+                    in_r[t] = stamp
+                    R = _grown(R, r)
+                    R[r] = t
+                    r += 1
+        return R[:r], r
     verts = np.empty(256, dtype=np.int64)
     home = np.empty(256, dtype=np.int64)  # a tetrahedron that holds the vertex
     nv = 0
@@ -205,7 +217,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
             if not grew:
                 break
         status = FAIL_CAPACITY
-        for rings in (1, 2):
+        for rings in (0, 1, 2):
             stamp += 2
             status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, stamp,
                                          pending, new[:n_new])
