@@ -52,7 +52,7 @@ def main(argv=None):
             s0, _ = step(s0, p, rd, warm)
         fbox = freud.box.Box(*box)
         voro = freud.locality.Voronoi()
-        rows, t_freud = [], []
+        rows, t_freud, rows_reasons = [], [], {}
         for mode in args.modes:
             engine = KineticTriangulation(box) if mode == "kinetic" else None
             rng = np.random.default_rng(7)
@@ -70,12 +70,17 @@ def main(argv=None):
                     t_freud.append(time.perf_counter() - t0)
             c = engine.counters if engine is not None else None
             rows.append((mode, 1e3 * np.median(times), c))
+            rows_reasons[mode] = dict(engine.reasons) if engine is not None else {}
         f = 1e3 * np.median(t_freud)
         for mode, ms, c in rows:
             full = f"{c['full_rebuilds']}/{args.steps}" if c else f"{args.steps}/{args.steps}"
             local = f"{c['local_rebuilds']}" if c else "-"
             flips = f"{c['flips'] / args.steps:.0f}" if c else "-"
             print(f"| {n} | {mode} | {ms:.1f} | {ms / f:.2f} | {f:.1f} | {full} | {local} | {flips} |", flush=True)
+        for mode, _, c in rows:
+            if c is not None:
+                why = rows_reasons[mode]
+                print(f"<!-- N = {n} {mode}: why repairs gave up: {why or 'never'} -->", flush=True)
 
 
 if __name__ == "__main__":
