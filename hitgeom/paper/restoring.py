@@ -229,8 +229,9 @@ def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, tabl
 
 
 def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: int = 3, table_dir=None,
-                    start_sigma: float | None = None, ftol: float = NOISE_FLOOR, max_iter: int = 3000, epsilons=EPSILONS, n_cells: int = 20,
-                    max_wall_s: float | None = None, progress: bool = False) -> dict:
+                    start_sigma: float | None = None, ftol: float = NOISE_FLOOR, max_iter: int = 3000,
+                    epsilons=EPSILONS, n_cells: int = 20, max_wall_s: float | None = None,
+                    progress: bool = False) -> dict:
     """Restoring forces versus sigma on several minimised states per sigma (paper SM figure
     SI_bulk), resumable.
 
@@ -240,7 +241,9 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     along the interface (:func:`restoring_forces`). Every state's results are written to
     ``OUTDIR/states/STATE.*`` atomically (forces CSV, minimised points NPZ, then the
     minimisation JSON that marks it done) and a state already done is skipped, so a call
-    that was stopped, or ran out of ``max_wall_s``, continues where it left off.
+    that was stopped, or ran out of ``max_wall_s``, continues where it left off. A state is
+    keyed by its target sigma and snapshot only (each JSON records its ``ftol`` and
+    ``max_iter``): use a new ``outdir`` for other minimisation or displacement settings.
 
     Parameters
     ----------
@@ -376,7 +379,8 @@ def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
                      "fraction_cusp": float((sc["kind"] == "cusp").mean()),
                      "n_cusp_small_eps": int((sc["slope_small"] < CUSP_SLOPE).sum()),
                      "fraction_above_floor": float(sc["above_floor"].mean()),
-                     "median_max_force": float(m["max_force"].median()), "median_rms_force": float(m["rms_force"].median()),
+                     "median_max_force": float(m["max_force"].median()),
+                     "median_rms_force": float(m["rms_force"].median()),
                      "median_slope": float(sc["slope"].median())})
     return {"minimisations": mins, "forces": forces, "scaling": scaling, "summary": pd.DataFrame(rows),
             "exponents": scaling_exponents(forces, scaling, floor=floor)}
