@@ -4,9 +4,11 @@ Where flips cannot repair a moved triangulation — a tetrahedron that turned in
 sliver passing through flat) or a violated face that no 2-3 / 3-2 flip removes — the region
 around the damage is cut out and filled again with the Delaunay tetrahedra of its own vertices:
 
-1. the region R is the union of the stars of the damaged tetrahedra's vertices (``rings`` = 2
-   takes the stars of all vertices of that union), less the tetrahedra on super-vertices,
-   which stay outside like the rest;
+1. the region R is, in turn, the damaged tetrahedra with their face neighbours (``rings`` = 0:
+   a sliver and its four, enough for most), the union of the stars of their vertices
+   (``rings`` = 1) and the stars of all vertices of that union (``rings`` = 2), less the
+   tetrahedra on super-vertices, which stay outside like the rest. Damage is taken one cluster
+   at a time (the damaged tetrahedra whose star regions touch), then all that is left at once;
 2. the Delaunay triangulation of R's vertices is built afresh (Bowyer-Watson);
 3. each boundary face of R (a face shared with a tetrahedron outside, which is intact) must be
    a face of that triangulation; its tetrahedron on the inner side (opposite the outside
@@ -15,8 +17,8 @@ around the damage is cut out and filled again with the Delaunay tetrahedra of it
 
 Anything that does not fit — a boundary face missing from the new triangulation, a flood that
 leaks out of the region, a vertex left out, a super-vertex in the region — reports failure
-before the arrays are touched, and the caller grows the region or rebuilds. A damaged
-tetrahedron on a super-vertex cannot be mended here (``FAIL_SUPER``). The new region is
+before the arrays are touched, and the next larger region is tried; past ``rings`` = 2 the caller
+rebuilds. A damaged tetrahedron on a super-vertex cannot be mended here (``FAIL_SUPER``). The new region is
 Delaunay inside; the faces on its boundary are left to the flip repair that follows.
 
 Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
