@@ -93,6 +93,33 @@ def move_tet(S, NB, C, R2, src, dst):
 
 
 @njit(cache=True)
+def fill_holes(S, NB, C, R2, n_tets, holes):
+    """Free the slots ``holes`` and move the last live tetrahedra into those below the new end,
+    so that 0 .. n_tets-1 stay alive. Returns ``(n_tets, src, dst)``: tetrahedron ``src[i]``
+    now lives in slot ``dst[i]`` (callers rename what they hold)."""
+    for h in holes:
+        S[h, 0] = -1
+    src = np.empty(holes.shape[0], dtype=np.int64)
+    dst = np.empty(holes.shape[0], dtype=np.int64)
+    n_moved = 0
+    for d in holes:
+        while n_tets > 0 and S[n_tets - 1, 0] == -1:
+            n_tets -= 1
+        if d >= n_tets:
+            continue
+        L = n_tets - 1
+        move_tet(S, NB, C, R2, L, d)
+        S[L, 0] = -1
+        n_tets -= 1
+        src[n_moved] = L
+        dst[n_moved] = d
+        n_moved += 1
+    while n_tets > 0 and S[n_tets - 1, 0] == -1:
+        n_tets -= 1
+    return n_tets, src[:n_moved], dst[:n_moved]
+
+
+@njit(cache=True)
 def init(V, first, cap):
     """Start a triangulation: the super-tetrahedron on vertices ``first .. first + 3`` of ``V``
     (which the caller has placed far outside the points)."""
@@ -298,23 +325,11 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
         last = ids[0]
         # a cavity with interior edges has more tetrahedra than boundary faces: fill the
         # leftover slots with the last tetrahedra so that 0 .. n_tets-1 stay alive
-        for i in range(b, m):
-            S[cav[i], 0] = -1
-        for i in range(b, m):
-            d = cav[i]
-            while n_tets > 0 and S[n_tets - 1, 0] == -1:
-                n_tets -= 1
-            if d >= n_tets:
-                continue
-            L = n_tets - 1
-            move_tet(S, NB, C, R2, L, d)
-            mark[d] = mark[L]
-            S[L, 0] = -1
-            n_tets -= 1
-            if last == L:
-                last = d
-        while n_tets > 0 and S[n_tets - 1, 0] == -1:
-            n_tets -= 1
+        n_tets, src, dst = fill_holes(S, NB, C, R2, n_tets, cav[b:m])
+        for i in range(src.shape[0]):
+            mark[dst[i]] = mark[src[i]]
+            if last == src[i]:
+                last = dst[i]
     return OK, n_tets, last
 
 

@@ -592,6 +592,23 @@ def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol
     return vol, surf, nf, m1, m2
 
 
+@njit(cache=True, inline="always")
+def _vertex_chain(P, H, U, S, T, g0, g1, g2, out):
+    """A gradient g with respect to the Voronoi vertex (circumcentre) of tetrahedron T, taken to
+    its four points: ``out[k] = g dh/dp_k``, with ``dh/dp_k = U_k (p_k - h)^T`` (k = 1..3) and
+    ``dh/dp_0 = I - sum_k dh/dp_k``."""
+    out[0, 0] = g0
+    out[0, 1] = g1
+    out[0, 2] = g2
+    for q in range(1, 4):
+        coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
+        pk = S[T, q]
+        for x in range(3):
+            c = coef * (P[pk, x] - H[T, x])
+            out[q, x] = c
+            out[0, x] -= c
+
+
 @njit(cache=True)
 def facet_area_gradient(P, H, U, S, src, idx, ptr, ring, avec, area, zero_tol):
     """Sparse gradient of every facet area with respect to every original point.
@@ -613,6 +630,7 @@ def facet_area_gradient(P, H, U, S, src, idx, ptr, ring, avec, area, zero_tol):
         maxL = max(maxL, ptr[f + 1] - ptr[f])
     loc_id = np.empty(4 * maxL, dtype=np.int64)
     loc_v = np.empty((4 * maxL, 3))
+    out = np.empty((4, 3))
     for f in range(F):
         a = area[f]
         if a <= zero_tol:
@@ -629,22 +647,9 @@ def facet_area_gradient(P, H, U, S, src, idx, ptr, ring, avec, area, zero_tol):
             hp = src[ring[s0 + (k - 1 + L) % L]]
             g0, g1, g2 = _cross(0.5 * (H[hn, 0] - H[hp, 0]), 0.5 * (H[hn, 1] - H[hp, 1]),
                                 0.5 * (H[hn, 2] - H[hp, 2]), n0, n1, n2)
-            r0 = g0
-            r1 = g1
-            r2 = g2
+            _vertex_chain(P, H, U, S, T, g0, g1, g2, out)
             for q in range(4):
-                if q == 0:
-                    continue
-                coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
-                pk = S[T, q]
-                c0 = coef * (P[pk, 0] - H[T, 0])
-                c1 = coef * (P[pk, 1] - H[T, 1])
-                c2 = coef * (P[pk, 2] - H[T, 2])
-                r0 -= c0
-                r1 -= c1
-                r2 -= c2
-                nloc = _accumulate(loc_id, loc_v, nloc, idx[pk], c0, c1, c2)
-            nloc = _accumulate(loc_id, loc_v, nloc, idx[S[T, 0]], r0, r1, r2)
+                nloc = _accumulate(loc_id, loc_v, nloc, idx[S[T, q]], out[q, 0], out[q, 1], out[q, 2])
         for q in range(nloc):
             rows[nnz] = f
             cols[nnz] = loc_id[q]
@@ -718,6 +723,7 @@ def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, 
     """
     g = np.zeros((N, 3))
     gh = np.zeros((H.shape[0], 3))
+    out = np.empty((4, 3))
     F = fa.shape[0]
     for f in range(F):
         i = idx[fa[f]]
@@ -759,24 +765,10 @@ def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, 
         g2 = gh[T, 2]
         if g0 == 0.0 and g1 == 0.0 and g2 == 0.0:
             continue
-        r0 = g0
-        r1 = g1
-        r2 = g2
-        for q in range(1, 4):
-            coef = U[T, q - 1, 0] * g0 + U[T, q - 1, 1] * g1 + U[T, q - 1, 2] * g2
-            pk = S[T, q]
-            c0 = coef * (P[pk, 0] - H[T, 0])
-            c1 = coef * (P[pk, 1] - H[T, 1])
-            c2 = coef * (P[pk, 2] - H[T, 2])
-            r0 -= c0
-            r1 -= c1
-            r2 -= c2
-            o = idx[pk]
-            g[o, 0] += c0
-            g[o, 1] += c1
-            g[o, 2] += c2
-        o = idx[S[T, 0]]
-        g[o, 0] += r0
-        g[o, 1] += r1
-        g[o, 2] += r2
+        _vertex_chain(P, H, U, S, T, g0, g1, g2, out)
+        for q in range(4):
+            o = idx[S[T, q]]
+            g[o, 0] += out[q, 0]
+            g[o, 1] += out[q, 1]
+            g[o, 2] += out[q, 2]
     return g

@@ -57,6 +57,19 @@ def _grown(arr, n):
     return out
 
 
+@njit(cache=True, inline="always")
+def _add_vertex(verts, home, nv, v, t, vmark, stamp):
+    """Append vertex v (held by tetrahedron t) unless it is marked already."""
+    if vmark[v] != stamp:
+        vmark[v] = stamp
+        verts = _grown(verts, nv)
+        home = _grown(home, nv)
+        verts[nv] = v
+        home[nv] = t
+        nv += 1
+    return verts, home, nv
+
+
 @njit(cache=True)
 def _region(S, NB, seeds, rings, in_r, stamp, vmark):
     """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array;
@@ -81,14 +94,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
     nv = 0
     for s in seeds:
         for x in range(4):
-            v = S[s, x]
-            if vmark[v] != stamp:
-                vmark[v] = stamp
-                verts = _grown(verts, nv)
-                home = _grown(home, nv)
-                verts[nv] = v
-                home[nv] = s
-                nv += 1
+            verts, home, nv = _add_vertex(verts, home, nv, S[s, x], s, vmark, stamp)
     first = 0
     queue = np.empty(256, dtype=np.int64)
     for ring in range(rings):
@@ -144,14 +150,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
             for i in range(r):
                 t = R[i]
                 for x in range(4):
-                    v = S[t, x]
-                    if vmark[v] != stamp:
-                        vmark[v] = stamp
-                        verts = _grown(verts, nv)
-                        home = _grown(home, nv)
-                        verts[nv] = v
-                        home[nv] = t
-                        nv += 1
+                    verts, home, nv = _add_vertex(verts, home, nv, S[t, x], t, vmark, stamp)
     return R[:r], r
 
 
@@ -443,27 +442,10 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, stamp, pending, m
         _circumsphere(V, S, C, R2, G)
     # leftover slots (the region had more tets than the new filling): move the last tets in
     if nq < r:
-        for i in range(nq, r):
-            S[R[i], 0] = -1
-        for i in range(nq, r):
-            d = R[i]
-            while n_tets > 0 and S[n_tets - 1, 0] == -1:
-                n_tets -= 1
-            if d >= n_tets:
-                continue
-            L = n_tets - 1
-            BW.move_tet(S, NB, C, R2, L, d)
-            for qi in range(nq):
-                if new[qi] == L:
-                    new[qi] = d
-            for qi in range(pending.shape[0]):
-                if pending[qi] == L:
-                    pending[qi] = d
-            for qi in range(made.shape[0]):
-                if made[qi] == L:
-                    made[qi] = d
-            S[L, 0] = -1
-            n_tets -= 1
-        while n_tets > 0 and S[n_tets - 1, 0] == -1:
-            n_tets -= 1
+        n_tets, src, dst = BW.fill_holes(S, NB, C, R2, n_tets, R[nq:r])
+        for i in range(src.shape[0]):
+            for lst in (new, pending, made):
+                for qi in range(lst.shape[0]):
+                    if lst[qi] == src[i]:
+                        lst[qi] = dst[i]
     return OK, n_tets, new
