@@ -96,3 +96,25 @@ def test_bcc_constructions_quick(tmp_path):
     # the rigid slide is smooth at the straight-across position: slopes vanish like h
     k1 = k[(k["end"] == 1.0) & (k["tension"] == "interface")].sort_values("h")
     assert abs(k1["area_slope"].iloc[0]) < 0.6 * abs(k1["area_slope"].iloc[-1])
+
+
+def test_restoring_sweep_grown_quick(tmp_path, capsys):
+    args = ["paper", "restoring", "--sweep", "--grown", "-o", str(tmp_path), "--quick", "--no-progress"]
+    assert main(args + ["--n", "64", "--steps", "100", "--max-iter", "5"]) == 0
+    m = pd.read_csv(tmp_path / "restoring_sweep_minimisations.csv")
+    assert sorted(m["sigma"]) == [0.16, 0.32] and (m["sigma"] == m["grid_sigma"]).all()
+    assert m["state"].str.startswith("sigma-").all() and len(list((tmp_path / "grown").glob("*.npz"))) == 2
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--grown"], "--grown belongs to 'restoring --sweep'"),
+    (["--sweep", "--n", "64"], "--n is for 'restoring --sweep --grown'"),
+    (["--sweep", "--grown", "--steps", "0"], "--steps must be at least 1"),
+    (["--sweep", "--grown", "--n", "2"], "--n must be at least 8"),
+    (["--sweep", "--max-iter", "0"], "--max-iter must be at least 1"),
+    (["--sweep", "--grown", "--steps", "100", "--spacing", "60"], "do not fit in 100 steps"),
+])
+def test_restoring_sweep_bad_options_are_refused(tmp_path, capsys, extra, message):
+    assert main(["paper", "restoring", "-o", str(tmp_path), "--no-progress"] + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1

@@ -24,16 +24,47 @@ def add_arguments(parser) -> None:
                         help="sorting: campaign file with a [sorting] table (e.g. sim/sorting.toml)")
     parser.add_argument("--sweep", action="store_true",
                         help="restoring: the paper's sigma = 0.16 ... 0.32, three minimised states each (resumable)")
+    parser.add_argument("--grown", action="store_true",
+                        help="restoring --sweep: grow the states at each target sigma (bilayer start, kinetic "
+                             "engine) instead of taking calibration snapshots (resumable, in OUT/grow/, OUT/grown/)")
+    parser.add_argument("--n", type=int, default=None, help="restoring --sweep --grown: cells per state (default 216)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="restoring --sweep --grown: dynamics steps per state (default 20000; dt = 0.01)")
+    parser.add_argument("--spacing", type=int, default=None,
+                        help="restoring --sweep --grown: the states of a sigma are snapshots of one run this many "
+                             "steps apart, the last at --steps (default: independent runs, one per state)")
+    parser.add_argument("--max-iter", type=int, default=None,
+                        help="restoring --sweep: FIRE iterations per state (default 3000)")
     parser.add_argument("--budget-min", type=float, default=None,
                         help="restoring / sorting: wall-clock minutes for this call; rerun with the same OUT to "
                              "continue (default: run to the end)")
 
 
+def _check(args) -> None:
+    """Refuse option combinations and values that make no sense (a one-line ValueError)."""
+    if args.grown and not (args.result == "restoring" and args.sweep):
+        raise ValueError("--grown belongs to 'restoring --sweep'")
+    for name in ("n", "steps", "spacing"):
+        if getattr(args, name) is not None and not args.grown:
+            raise ValueError(f"--{name} is for 'restoring --sweep --grown'")
+    if args.max_iter is not None and not (args.result == "restoring" and args.sweep):
+        raise ValueError("--max-iter belongs to 'restoring --sweep'")
+    for name, low in (("n", 8), ("steps", 1), ("spacing", 1), ("max_iter", 1)):
+        v = getattr(args, name)
+        if v is not None and v < low:
+            raise ValueError(f"--{name.replace('_', '-')} must be at least {low}; got {v}")
+    if args.budget_min is not None and not args.budget_min > 0:
+        raise ValueError(f"--budget-min must be positive; got {args.budget_min}")
+
+
 def run(args) -> int:
     from ..paper.reproduce import reproduce
 
+    _check(args)
     options = {k: v for k, v in (("config", args.config), ("budget_min", args.budget_min),
-                                                      ("sweep", args.sweep or None)) if v is not None}
+                                 ("sweep", args.sweep or None), ("grown", args.grown or None), ("n", args.n),
+                                 ("steps", args.steps), ("spacing", args.spacing), ("max_iter", args.max_iter))
+               if v is not None}
     out = reproduce(args.result, args.output, quick=args.quick, table=args.calibration,
                     progress=not args.no_progress, **options)
     print(json.dumps({k: str(v) for k, v in out.items()}, indent=2))

@@ -88,16 +88,23 @@ def dp_max(outdir: Path, *, quick=False, **_) -> dict:
             "figure": _png(fig, outdir / "dp_max.png")}
 
 
-def restoring(outdir: Path, *, quick=False, table=None, progress=False, sweep=False, budget_min=None, **_) -> dict:
+def restoring(outdir: Path, *, quick=False, table=None, progress=False, sweep=False, budget_min=None,
+              grown=False, n=None, steps=None, spacing=None, max_iter=None, **_) -> dict:
     """Restoring forces on interface cells of minimised bilayer steady states (SM).
 
     ``sweep=True``: the paper's sigma = 0.16 ... 0.32 on three states each
     (:func:`hitgeom.paper.restoring.restoring_sweep`), resumable in ``OUTDIR/states/`` and
-    limited to ``budget_min`` wall-clock minutes per call."""
+    limited to ``budget_min`` wall-clock minutes per call; ``max_iter`` FIRE iterations per
+    state (default 3000). With ``grown=True`` the states are grown at each target sigma
+    (:func:`hitgeom.paper.restoring.grown_states`: ``n`` cells, default 216, ``steps``
+    dynamics steps, default 20000, independent runs or, with ``spacing``, snapshots of one run
+    per sigma that many steps apart; in ``OUTDIR/grow/`` and ``OUTDIR/grown/``) instead of
+    taken from the calibration snapshots."""
     from .restoring import EPSILONS, bulk_restoring_study
 
     if sweep:
-        return _restoring_sweep(outdir, quick=quick, table=table, progress=progress, budget_min=budget_min)
+        return _restoring_sweep(outdir, quick=quick, table=table, progress=progress, budget_min=budget_min,
+                                grown=grown, n=n, steps=steps, spacing=spacing, max_iter=max_iter)
     plt = _agg()
     res = bulk_restoring_study(table, s0=5.5, sigma=(0.3,) if quick else (0.2, 0.3),
                                max_snapshots=1, max_iter=50 if quick else 5000,
@@ -122,14 +129,31 @@ def restoring(outdir: Path, *, quick=False, table=None, progress=False, sweep=Fa
     return out
 
 
-def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min) -> dict:
-    from .restoring import EPSILONS, NOISE_FLOOR, restoring_sweep
+def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min, grown=False, n=None, steps=None,
+                     spacing=None, max_iter=None) -> dict:
+    import time
+
+    from .restoring import EPSILONS, NOISE_FLOOR, grown_states, restoring_sweep
 
     plt = _agg()
+    t0 = time.perf_counter()
+    wall = None if budget_min is None else 60.0 * budget_min
     kw = ({"sigma": (0.16, 0.32), "n_states": 1, "max_iter": 30, "n_cells": 2, "epsilons": EPSILONS[::4]}
           if quick else {})
-    res = restoring_sweep(outdir, s0=5.5, table_dir=table, progress=progress,
-                          max_wall_s=None if budget_min is None else 60.0 * budget_min, **kw)
+    if max_iter is not None:
+        kw["max_iter"] = max_iter
+    if grown:
+        grow = {"sigma": kw.pop("sigma", None), "n_states": kw.pop("n_states", None),
+                "n": n if n is not None else (64 if quick else 216),
+                "steps": steps if steps is not None else (200 if quick else 20_000), "spacing": spacing}
+        kw["states"] = grown_states(outdir, s0=5.5, max_wall_s=wall, progress=progress,
+                                    **{k: v for k, v in grow.items() if v is not None})
+        if wall is not None:
+            wall = max(0.0, wall - (time.perf_counter() - t0))
+        if not len(kw["states"]):
+            raise ValueError(f"no grown state finished within --budget-min {budget_min}: rerun with the same OUT "
+                             "to continue growing")
+    res = restoring_sweep(outdir, s0=5.5, table_dir=table, progress=progress, max_wall_s=wall, **kw)
     sc, fr = res["scaling"], res["forces"]
     sigmas = sorted(sc["sigma"].unique())
     cmap = plt.get_cmap("Blues")

@@ -21,6 +21,10 @@ import pandas as pd
 EPSILONS = tuple(np.geomspace(1e-6, 1e-2, 9))
 #: log-log slope below which a minimum counts as cusp-like
 CUSP_SLOPE = 0.5
+#: the paper's tensions of the bulk study (SM figure SI_bulk), s0 = 5.5
+PAPER_SIGMAS = (0.16, 0.20, 0.24, 0.28, 0.32)
+#: the paper's noise floor of the minimised forces (SM: "approximately 1e-4")
+NOISE_FLOOR = 1e-4
 
 
 def _in_plane_directions(tissue, cells, rng):
@@ -138,6 +142,48 @@ def _minimise_and_probe(points, types, box, *, s0, sigma, ftol, max_iter, epsilo
     return row, fr, res.points
 
 
+def residual_forces(points, types, box, *, s0: float, sigma: float, floor: float = NOISE_FLOOR,
+                    top: int = 10) -> dict:
+    """Where the force a minimisation left sits: on a few cells or spread, at the interface or not.
+
+    Parameters
+    ----------
+    points, types, box, s0, sigma
+        A minimised state and its model parameters, as for :func:`restoring_forces`.
+    floor : float
+        Noise floor (energy per l0): a cell counts as unbalanced when a component of its
+        force exceeds it.
+    top : int
+        How many of the largest-force cells to look at.
+
+    Returns
+    -------
+    dict
+        ``max_force`` (largest component), ``max_cell_force`` (largest |F_i|),
+        ``n_above_floor`` (cells with a component above ``floor``), ``n_interface`` (interface
+        cells), ``top_interface`` (how many of the ``top`` largest-|F_i| cells are interface
+        cells), ``share_top5``, ``share_top`` (fraction of sum |F_i|^2 on the 5 / ``top``
+        largest), ``share_interface`` (on interface cells; compare with ``n_interface / N``),
+        ``max_cell`` (the label of the largest) and ``max_cell_interface``.
+    """
+    from ..geometry import tessellate
+    from ..measure import Tissue, interface_cells
+    from ..sim.energy import energy_and_forces
+
+    p, t = np.asarray(points, float), np.asarray(types)
+    _, f = energy_and_forces(p, t, box, s0=s0, sigma=sigma)
+    iface = interface_cells(Tissue.from_tessellation(tessellate(p, box), t))["interface"].to_numpy(bool)
+    fn = np.linalg.norm(f, axis=1)
+    order = np.argsort(fn)[::-1]
+    f2 = float((fn**2).sum())
+    return {"max_force": float(np.abs(f).max()), "max_cell_force": float(fn[order[0]]),
+            "n_above_floor": int((np.abs(f).max(axis=1) > floor).sum()), "n_interface": int(iface.sum()),
+            "top_interface": int(iface[order[:top]].sum()),
+            "share_top5": float((fn[order[:5]] ** 2).sum() / f2), "share_top": float((fn[order[:top]] ** 2).sum() / f2),
+            "share_interface": float((fn[iface] ** 2).sum() / f2), "max_cell": int(order[0]),
+            "max_cell_interface": bool(iface[order[0]])}
+
+
 def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), max_snapshots: int = 1,
                          ftol: float = 1e-8, max_iter: int = 20_000, epsilons=EPSILONS, n_cells: int = 20,
                          progress: bool = False) -> dict:
@@ -188,11 +234,6 @@ def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), m
     return {"minimisations": pd.DataFrame(mins), "forces": forces, "scaling": scaling}
 
 
-#: the paper's tensions of the bulk study (SM figure SI_bulk), s0 = 5.5
-PAPER_SIGMAS = (0.16, 0.20, 0.24, 0.28, 0.32)
-#: the paper's noise floor of the minimised forces (SM: "approximately 1e-4")
-NOISE_FLOOR = 1e-4
-
 
 def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, table_dir=None,
                  start_sigma: float | None = None) -> pd.DataFrame:
@@ -228,15 +269,153 @@ def sweep_states(sigma=PAPER_SIGMAS, *, s0: float = 5.5, n_states: int = 3, tabl
     return pd.DataFrame(rows)
 
 
+def _grow_plan(targets, *, s0, n, n_states, steps, seed, spacing):
+    """The runs of :func:`grown_states`: (SimParams, run key, [(k, snapshot step), ...]) per run,
+    checkpointed every gcd(2000, steps, spacing) steps (so at every snapshot)."""
+    import math
+
+    from ..sim import SimParams
+
+    for name, v, low in (("steps", steps, 1), ("n_states", n_states, 1), ("spacing", spacing, 1)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low):
+            raise ValueError(f"{name} must be a positive integer; got {v!r}")
+    if spacing is not None and (n_states - 1) * spacing >= steps:
+        raise ValueError(f"{n_states} snapshots {spacing} steps apart do not fit in {steps} steps")
+    per_run = [(0, steps)] if spacing is None else [(k, steps - (n_states - 1 - k) * spacing)
+                                                    for k in range(n_states)]
+    plan = []
+    for target in targets:
+        for r in range(n_states if spacing is None else 1):
+            prm = SimParams(n=int(n), s0=float(s0), sigma=target, seed=int(seed) + r, steps=int(steps),
+                            initial="bilayer", log_every=max(1, min(100, int(steps) // 20)), trajectory_every=0,
+                            checkpoint_every=math.gcd(2000, int(steps), int(spacing or steps)))
+            plan.append((prm, f"sigma-{target:.4f}_seed{prm.seed}", [(r + k, s) for k, s in per_run]))
+    return plan
+
+
+def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n_states: int = 3,
+                 steps: int = 20_000, seed: int = 0, spacing: int | None = None, max_wall_s: float | None = None,
+                 progress: bool = False) -> pd.DataFrame:
+    """Steady states grown at each target sigma, the starting states of :func:`restoring_sweep`
+    (``states=``), resumable.
+
+    Bilayer simulations with the paper's dynamics (v0 = 0.1, Dr = 1, dt = 0.01; the kinetic
+    tessellation) at (s0, sigma), in ``OUTDIR/grow/RUN/`` (a :class:`hitgeom.sim.Simulation`
+    directory, logged every 100 steps (steps / 20 for short runs): it resumes from its
+    checkpoint when stopped). By default the ``n_states`` states of a sigma are the final
+    states of independent runs of ``steps`` steps (seeds ``seed ... seed + n_states - 1``);
+    with ``spacing``, they are snapshots of one run (seed ``seed``) taken ``spacing`` steps
+    apart, the last at ``steps``. Every state is written atomically to
+    ``OUTDIR/grown/STATE.npz`` (``positions, types, box``, the format of the calibration
+    snapshots, plus ``step, s0, sigma, n, seed``); one whose NPZ exists is not grown again.
+
+    Parameters
+    ----------
+    outdir : path
+    sigma : sequence of float
+        Target tensions (energy per l0^2).
+    s0 : float
+        Preferred shape index.
+    n : int
+        Cells per state (the paper's study: 216).
+    n_states : int
+        States per sigma.
+    steps : int
+        Dynamics steps per run (time ``0.01 * steps`` in units of 1 / mu; a step costs about
+        1.5 ms at N = 216 on one core).
+    seed : int
+        Seed of the first run of each sigma.
+    spacing : int, optional
+        Steps between the snapshots of one run (see above).
+    max_wall_s : float, optional
+        Wall-clock budget (seconds); a run is begun or continued only while it lasts, and is
+        stopped at its next checkpoint (every 2000 steps, or gcd(2000, steps, spacing)) once it
+        is spent.
+    progress : bool
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per finished state, in the columns of :func:`sweep_states` (``sigma``,
+        ``grid_sigma`` = sigma, ``run_id``, ``replicate`` and ``snapshot`` = the state's index
+        k within its sigma, ``path``, ``state``) plus ``seed, n, step`` and the steadiness
+        check ``energy_prev, energy_last, dp_prev, dp_last``: the mean energy per cell and
+        demixing over the two windows of ``steps / 4`` steps before the state, and ``msd``
+        (l0^2, since the start of its run).
+
+    Raises
+    ------
+    ValueError
+        If ``outdir`` holds a state of the same name grown with another n or s0 (use a new
+        OUTDIR), for snapshots that do not fit in ``steps``, or for parameters
+        :class:`hitgeom.sim.SimParams` refuses.
+    """
+    import time
+    from pathlib import Path
+
+    from .._atomic import atomic_path
+    from ..sim import Simulation
+
+    t0 = time.perf_counter()
+    outdir = Path(outdir)
+    gdir = outdir / "grown"
+    gdir.mkdir(parents=True, exist_ok=True)
+    targets = [float(t) for t in np.atleast_1d(np.asarray(sigma, float))]
+    plan = _grow_plan(targets, s0=s0, n=n, n_states=n_states, steps=steps, seed=seed, spacing=spacing)
+    it = plan
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(plan, desc="grow states", unit="run")
+    rows = []
+    for prm, run_key, snaps in it:
+        run_dir = outdir / "grow" / run_key
+        sim = None
+        for k, at in snaps:
+            key = f"{run_key}_step{at}"
+            path = gdir / f"{key}.npz"
+            if not path.exists():
+                if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
+                    break
+                if sim is None:
+                    sim = Simulation(prm, run_dir, resume=(run_dir / "checkpoint.npz").exists(), progress=False)
+                while sim.state.step < at:
+                    sim.run(until=min(at, sim.state.step + prm.checkpoint_every))
+                    if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
+                        break
+                if sim.state.step < at:
+                    break
+                s = sim.state
+                with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+                    np.savez(fh, positions=s.positions, types=s.types, box=s.box, step=s.step, s0=prm.s0,
+                             sigma=prm.sigma, n=prm.n, seed=prm.seed)
+            with np.load(path) as d:
+                stored = {"n": int(d["n"]), "s0": float(d["s0"])}
+            if stored != {"n": prm.n, "s0": prm.s0}:
+                raise ValueError(f"{path} was grown with {stored}, not n = {prm.n}, s0 = {prm.s0}: "
+                                 "use a new OUT for other growth settings")
+            log = pd.read_csv(run_dir / "log.csv")
+            w = steps / 4
+            prev = log[(log["step"] >= at - 2 * w) & (log["step"] < at - w)]
+            last = log[(log["step"] >= at - w) & (log["step"] <= at)]
+            rows.append({"sigma": prm.sigma, "grid_sigma": prm.sigma, "run_id": f"grow_{run_key}", "replicate": k,
+                         "snapshot": k, "path": str(path), "state": key, "seed": prm.seed, "n": prm.n, "step": at,
+                         "energy_prev": float(prev["energy_per_cell"].mean()),
+                         "energy_last": float(last["energy_per_cell"].mean()),
+                         "dp_prev": float(prev["demixing"].mean()), "dp_last": float(last["demixing"].mean()),
+                         "msd": float(log.loc[log["step"] <= at, "msd"].iloc[-1])})
+    return pd.DataFrame(rows)
+
+
 def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: int = 3, table_dir=None,
                     start_sigma: float | None = None, ftol: float = NOISE_FLOOR, max_iter: int = 3000,
                     epsilons=EPSILONS, n_cells: int = 20, max_wall_s: float | None = None,
-                    progress: bool = False) -> dict:
+                    states: pd.DataFrame | None = None, progress: bool = False) -> dict:
     """Restoring forces versus sigma on several minimised states per sigma (paper SM figure
     SI_bulk), resumable.
 
     Each state of :func:`sweep_states` (a calibration snapshot of the nearest grid sigma, its
-    tension set to the target sigma) is minimised with FIRE at (s0, sigma) to ``ftol`` or
+    tension set to the target sigma), or of ``states`` (e.g. :func:`grown_states`), is minimised with FIRE at (s0, sigma) to ``ftol`` or
     ``max_iter`` iterations; then ``n_cells`` interface cells are displaced by +-epsilon
     along the interface (:func:`restoring_forces`). Every state's results are written to
     ``OUTDIR/states/STATE.*`` atomically (forces CSV, minimised points NPZ, then the
@@ -265,6 +444,11 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
         See :func:`restoring_forces`.
     max_wall_s : float, optional
         Wall-clock budget (seconds); a state is begun only while it lasts.
+    states : pandas.DataFrame, optional
+        The starting states instead of :func:`sweep_states`' (then ``sigma``, ``n_states``,
+        ``table_dir`` and ``start_sigma`` are not used): one row per state with the columns of
+        :func:`sweep_states` (``sigma`` the tension it is minimised at, ``path`` an NPZ with
+        positions, types and box), e.g. :func:`grown_states`.
     progress : bool
 
     Returns
@@ -279,7 +463,8 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     from .._atomic import atomic_path, write_text_atomic
 
     t0 = time.perf_counter()
-    states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir, start_sigma=start_sigma)
+    if states is None:
+        states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir, start_sigma=start_sigma)
     sdir = Path(outdir) / "states"
     sdir.mkdir(parents=True, exist_ok=True)
     it = states.itertuples()
@@ -355,7 +540,8 @@ def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
         whose rms |F| is at most ``floor``, cells, cusp / Hookean / unstable counts,
         ``n_cusp_small_eps`` (cells whose force is flat between the two smallest epsilons), fraction
         above the floor, median max |F| and rms |F| of the minimised states, median slope)
-        and ``exponents`` (:func:`scaling_exponents` per sigma and kind).
+        ``exponents`` (:func:`scaling_exponents` per sigma and kind) and ``residuals``
+        (:func:`residual_forces` of every minimised state: where the force it kept sits).
     """
     import json
     from pathlib import Path
@@ -382,5 +568,11 @@ def sweep_tables(outdir, floor: float = NOISE_FLOOR) -> dict:
                      "median_max_force": float(m["max_force"].median()),
                      "median_rms_force": float(m["rms_force"].median()),
                      "median_slope": float(sc["slope"].median())})
+    residuals = []
+    for m in mins.itertuples():
+        with np.load(sdir / f"{m.state}.npz") as d:
+            residuals.append({"state": m.state, "sigma": m.sigma, "n": len(d["positions"]),
+                              **residual_forces(d["positions"], d["types"], d["box"], s0=m.s0, sigma=m.sigma,
+                                                floor=floor)})
     return {"minimisations": mins, "forces": forces, "scaling": scaling, "summary": pd.DataFrame(rows),
-            "exponents": scaling_exponents(forces, scaling, floor=floor)}
+            "exponents": scaling_exponents(forces, scaling, floor=floor), "residuals": pd.DataFrame(residuals)}

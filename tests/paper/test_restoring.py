@@ -1,13 +1,15 @@
 """Restoring forces: Hookean and cusp-like minima of exact lattices, read the paper's way."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from hitgeom import data
 from hitgeom.geometry import tessellate
-from hitgeom.paper.restoring import (epsilon_scaling, restoring_forces, restoring_sweep, scaling_exponents,
-                                     sweep_states)
+from hitgeom.paper.restoring import (epsilon_scaling, grown_states, restoring_forces, restoring_sweep,
+                                     scaling_exponents, sweep_states)
 from hitgeom.sim.energy import energy_and_forces
 
 EPS = np.geomspace(1e-6, 1e-2, 5)
@@ -112,3 +114,43 @@ def test_scaling_exponents_of_synthetic_cusps_and_springs():
     # the two peaks of the paper's force distribution: above and below the noise floor 1e-4
     assert ex.loc["above_floor", "n_cells"] == 2 and ex.loc["below_floor", "n_cells"] == 1
     assert ex.loc["below_floor", "exponent"] == pytest.approx(1.0)
+
+
+def test_grown_states_resume_and_feed_the_sweep(tmp_path):
+    kw = {"sigma": (0.2,), "n": 64, "steps": 200, "seed": 3}
+    assert grown_states(tmp_path, n_states=1, max_wall_s=0.0, **kw).empty  # no budget: nothing grown
+    one = grown_states(tmp_path, n_states=1, **kw)
+    first = Path(one["path"].iloc[0])
+    stamp = first.stat().st_mtime_ns
+    st = grown_states(tmp_path, n_states=2, **kw)  # the first state is not grown again
+    assert first.stat().st_mtime_ns == stamp
+    assert st["seed"].tolist() == [3, 4] and st["state"].is_unique and (st["sigma"] == 0.2).all()
+    for r in st.itertuples():
+        with np.load(r.path) as d:
+            assert d["positions"].shape == (64, 3) and int(d["step"]) == 200 and float(d["sigma"]) == 0.2
+            assert set(np.unique(d["types"])) == {0, 1}
+    assert np.isfinite(st[["energy_prev", "energy_last", "dp_prev", "dp_last", "msd"]].to_numpy()).all()
+    with pytest.raises(ValueError, match="other parameters"):  # other growth settings in the same OUT
+        grown_states(tmp_path, n_states=1, **{**kw, "steps": 100})
+    res = restoring_sweep(tmp_path, states=st, max_iter=3, n_cells=2, epsilons=EPS[::2])
+    m = res["minimisations"].set_index("state")
+    assert sorted(m.index) == sorted(st["state"]) and (m["sigma"] == 0.2).all() and (m["grid_sigma"] == 0.2).all()
+    for r in st.itertuples():  # each minimisation started from its grown state (3 FIRE steps move it little)
+        with np.load(r.path) as g, np.load(tmp_path / "states" / f"{r.state}.npz") as d:
+            step = np.abs(d["positions"] - g["positions"])
+            assert np.minimum(step, g["box"] - step).max() < 0.05
+    assert res["summary"].set_index("sigma").loc[0.2, "n_states"] == 2
+    r = res["residuals"]
+    assert len(r) == 2 and (r["n"] == 64).all() and (r["share_top"] >= r["share_top5"]).all()
+    assert (r["max_force"] == m.loc[r["state"], "max_force"].to_numpy()).all()
+
+
+def test_grown_snapshots_of_one_run(tmp_path):
+    st = grown_states(tmp_path, sigma=(0.16, 0.32), n=64, n_states=2, steps=200, spacing=100)
+    assert st.groupby("sigma")["step"].apply(list).to_dict() == {0.16: [100, 200], 0.32: [100, 200]}
+    assert (st["seed"] == 0).all() and st["snapshot"].tolist() == [0, 1, 0, 1]
+    assert len(list((tmp_path / "grow").iterdir())) == 2  # one run per sigma
+    with np.load(st["path"].iloc[0]) as a, np.load(st["path"].iloc[1]) as b:
+        assert not np.allclose(a["positions"], b["positions"])
+    with pytest.raises(ValueError, match="do not fit"):
+        grown_states(tmp_path, sigma=(0.16,), n=64, n_states=3, steps=200, spacing=100)
