@@ -104,6 +104,8 @@ def test_restoring_sweep_grown_quick(tmp_path, capsys):
     m = pd.read_csv(tmp_path / "restoring_sweep_minimisations.csv")
     assert sorted(m["sigma"]) == [0.16, 0.32] and (m["sigma"] == m["grid_sigma"]).all()
     assert m["state"].str.startswith("sigma-").all() and len(list((tmp_path / "grown").glob("*.npz"))) == 2
+    g = pd.read_csv(tmp_path / "restoring_sweep_grown.csv")
+    assert sorted(g["state"]) == sorted(m["state"]) and (g["step"] == 100).all() and (g["n"] == 64).all()
 
 
 @pytest.mark.parametrize("extra, message", [

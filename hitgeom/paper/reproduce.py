@@ -191,6 +191,8 @@ def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min, grown=
     axes[2].legend(fontsize=7)
     fig.tight_layout()
     out = {k: _csv(v, outdir / f"restoring_sweep_{k}.csv") for k, v in res.items()}
+    if grown:  # the grown states with their steadiness check
+        out["grown"] = _csv(kw["states"], outdir / "restoring_sweep_grown.csv")
     out["figure"] = _png(fig, outdir / "restoring_sweep.png")
     return out
 
