@@ -184,6 +184,60 @@ def residual_forces(points, types, box, *, s0: float, sigma: float, floor: float
             "max_cell_interface": bool(iface[order[0]])}
 
 
+def fire_trace(points, types, box, *, s0: float, sigma: float, max_iter: int = 10_000, every: int = 250,
+               ftol: float = NOISE_FLOOR) -> pd.DataFrame:
+    """How energy and forces evolve along one FIRE minimisation (the one :func:`restoring_sweep`
+    runs), to choose its ``max_iter``.
+
+    Parameters
+    ----------
+    points, types, box, s0, sigma
+        The starting state and its model parameters, as for :func:`restoring_forces`.
+    max_iter : int
+        FIRE iterations.
+    every : int
+        Record every this many evaluations.
+    ftol : float
+        Force tolerance (energy per l0) at which FIRE stops.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per record: ``iteration``, ``energy_per_cell`` (energy per cell),
+        ``max_force`` (largest force component, energy per l0), ``rms_force`` (rms of |F_i|),
+        ``seconds`` (wall clock since the start) and ``eval_ms_max`` (the slowest evaluation
+        since the previous record, ms: near-degenerate vertices send the tessellation to its
+        slower exact fallback).
+    """
+    import time
+
+    from ..geometry._validate import as_box, wrap
+    from ..sim.energy import as_types
+    from ..sim.minimize import _fire, _Objective
+
+    rows, t0 = [], time.perf_counter()
+
+    class _Recorder(_Objective):
+        slowest = 0.0
+
+        def __call__(self, x):
+            t1 = time.perf_counter()
+            e, f = super().__call__(x)
+            self.slowest = max(self.slowest, time.perf_counter() - t1)
+            if (self.n_eval - 1) % every == 0:
+                fn = np.linalg.norm(f.reshape(-1, 3), axis=1)
+                rows.append({"iteration": self.n_eval - 1, "energy_per_cell": e / len(fn),
+                             "max_force": float(np.abs(f).max()), "rms_force": float(np.sqrt(np.mean(fn**2))),
+                             "seconds": time.perf_counter() - t0, "eval_ms_max": 1e3 * self.slowest})
+                self.slowest = 0.0
+            return e, f
+
+    b = as_box(box)
+    p0 = wrap(np.asarray(points, float).reshape(-1, 3), b)
+    _fire(_Recorder(as_types(types, len(p0)), b, s0, sigma, 1.0), p0.ravel(), ftol, max_iter)
+    return pd.DataFrame(rows)
+
+
 def bulk_restoring_study(table_dir=None, *, s0: float = 5.5, sigma=(0.2, 0.3), max_snapshots: int = 1,
                          ftol: float = 1e-8, max_iter: int = 20_000, epsilons=EPSILONS, n_cells: int = 20,
                          progress: bool = False) -> dict:

@@ -8,8 +8,9 @@ import pytest
 
 from hitgeom import data
 from hitgeom.geometry import tessellate
-from hitgeom.paper.restoring import (epsilon_scaling, grown_states, restoring_forces, restoring_sweep,
+from hitgeom.paper.restoring import (epsilon_scaling, fire_trace, grown_states, restoring_forces, restoring_sweep,
                                      scaling_exponents, sweep_states)
+from hitgeom.sim.minimize import minimize
 from hitgeom.sim.energy import energy_and_forces
 
 EPS = np.geomspace(1e-6, 1e-2, 5)
@@ -154,3 +155,14 @@ def test_grown_snapshots_of_one_run(tmp_path):
         assert not np.allclose(a["positions"], b["positions"])
     with pytest.raises(ValueError, match="do not fit"):
         grown_states(tmp_path, sigma=(0.16,), n=64, n_states=3, steps=200, spacing=100)
+
+
+def test_fire_trace_follows_the_minimisation():
+    p, box = data.bcc(3)
+    p = p + np.random.default_rng(0).normal(0, 0.02, p.shape)
+    t = (p[:, 2] >= box[2] / 2).astype(int)
+    tr = fire_trace(p, t, box, s0=5.5, sigma=0.1, max_iter=40, every=10)
+    assert tr["iteration"].tolist() == [0, 10, 20, 30, 40]
+    assert tr["energy_per_cell"].iloc[-1] < tr["energy_per_cell"].iloc[0] and tr["seconds"].is_monotonic_increasing
+    res = minimize(p, t, box, s0=5.5, sigma=0.1, method="fire", ftol=1e-4, max_iter=40)
+    assert res.n_evaluations == 41 and res.energy_per_cell <= tr["energy_per_cell"].min() + 1e-12
