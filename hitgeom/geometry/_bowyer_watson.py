@@ -146,16 +146,19 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
     triangulation and must be discarded.
     """
     cap = S.shape[0]
+    # a cavity holds at most every tetrahedron: small triangulations (local re-triangulations)
+    # get small scratch arrays, which is most of their cost otherwise
+    tmp = min(_TMP, cap)
     mark = np.zeros(cap, dtype=np.int64)
     stamp = 0
-    cav = np.empty(_TMP, dtype=np.int64)
-    bk = np.empty(4 * _TMP, dtype=np.int64)  # boundary face: local face in its cavity tet,
-    bn = np.empty(4 * _TMP, dtype=np.int64)  # the tet outside it, and the face's index there
-    bj = np.empty(4 * _TMP, dtype=np.int64)
-    bv = np.empty((4 * _TMP, 4), dtype=np.int64)
-    ids = np.empty(4 * _TMP, dtype=np.int64)
-    ekey = np.empty(12 * _TMP, dtype=np.int64)
-    eval_ = np.empty(12 * _TMP, dtype=np.int64)
+    cav = np.empty(tmp, dtype=np.int64)
+    bk = np.empty(4 * tmp, dtype=np.int64)  # boundary face: local face in its cavity tet,
+    bn = np.empty(4 * tmp, dtype=np.int64)  # the tet outside it, and the face's index there
+    bj = np.empty(4 * tmp, dtype=np.int64)
+    bv = np.empty((4 * tmp, 4), dtype=np.int64)
+    ids = np.empty(4 * tmp, dtype=np.int64)
+    ekey = np.empty(12 * tmp, dtype=np.int64)
+    eval_ = np.empty(12 * tmp, dtype=np.int64)
     vmark = np.zeros(V.shape[0], dtype=np.int64)
     vstamp = 0
     last = start
@@ -206,7 +209,7 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
                 dy = V[q, 1] - C[n, 1]
                 dz = V[q, 2] - C[n, 2]
                 if dx * dx + dy * dy + dz * dz < R2[n]:
-                    if m == _TMP:
+                    if m == tmp:
                         return FAIL_CAPACITY, n_tets, last
                     mark[n] = stamp
                     cav[m] = n
@@ -225,7 +228,7 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
                     n = NB[c, k]
                     if n >= 0 and mark[n] == stamp:
                         continue
-                    if b == 4 * _TMP:
+                    if b == 4 * tmp:
                         return FAIL_CAPACITY, n_tets, last
                     for x in range(4):
                         bv[b, x] = S[c, x]
@@ -248,7 +251,7 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
                     break
             if not bad:
                 break
-            if grow < 0 or m == _TMP or n_grow == 64:
+            if grow < 0 or m == tmp or n_grow == 64:
                 return FAIL_STAR, n_tets, last
             mark[grow] = stamp
             cav[m] = grow

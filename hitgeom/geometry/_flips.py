@@ -2,11 +2,12 @@
 
 The faces that violate the empty-circumsphere condition are flipped away: 2-3 where the
 segment between the two apices crosses the shared face, 3-2 where it passes beside an edge of
-degree three. Where that cannot work — a tetrahedron turned inside out or flat by the move, a
-degenerate flip, faces left violated that no 2-3 / 3-2 flip removes (a 4-4 configuration, an
-edge of degree > 3) — the repair stops and names the damaged tetrahedra, which the caller
-re-triangulates locally (:mod:`._local`) before flipping on from there. Tetrahedra on the super-vertices (indices < 4) are left as they are: only the region around
-the real points has to be Delaunay, which the caller verifies.
+degree three. Faces on the super-vertices (indices < 4) are flipped like the rest. Where that
+cannot work — a tetrahedron turned inside out or flat by the move, a degenerate flip, faces left
+violated that no 2-3 / 3-2 flip removes (a 4-4 configuration, an edge of degree > 3) — the
+repair leaves the place alone, flips everything else Delaunay and then names the damaged
+tetrahedra, which the caller re-triangulates locally (:mod:`._local`) before flipping on from
+there.
 
 Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
 """
@@ -21,7 +22,6 @@ from ._bowyer_watson import move_tet as _move_tet
 from ._bowyer_watson import relink as _relink
 
 OK = 0
-FAIL_DEGENERATE = 2
 FAIL_STUCK = 3
 FAIL_CAPACITY = 4
 
@@ -86,14 +86,6 @@ def _push(arr, n, v):
 
 
 @njit(cache=True)
-def _pair(a, b):
-    out = np.empty(2, dtype=np.int64)
-    out[0] = a
-    out[1] = b
-    return out
-
-
-@njit(cache=True)
 def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     """Make the triangulation of the moved points ``V`` Delaunay again around the real points.
 
@@ -101,8 +93,11 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     re-triangulated, whose circumspheres are stored); empty means every tetrahedron: all
     circumspheres are recomputed first.
 
-    Inverted or flat tetrahedra (found by the first pass) are left as they are, with all their
-    faces, while everything else is flipped Delaunay; then they are reported.
+    Inverted or flat tetrahedra (found by the first pass, or left flat by a flip) are left as
+    they are, with all their faces, and a face whose flip would be degenerate is passed over,
+    while everything else is flipped Delaunay; then they are reported. No early return drops
+    a pending face: a repair that goes on from a local re-triangulation (``start``) need only
+    look at the new tetrahedra.
 
     Returns ``(status, n_tets, n_flips, damaged)``. On a non-OK status ``damaged`` lists the
     tetrahedra where the repair gave up (inverted or flat ones, a degenerate flip, or faces no
@@ -155,7 +150,10 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             o1 = _orient(V, f[1], f[2], a, b)
             o2 = _orient(V, f[2], f[0], a, b)
             if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
-                return FAIL_DEGENERATE, n_tets, flips, _pair(t, n)
+                # a degenerate flip: pass the face over (reported at the end for a local
+                # re-triangulation) and go on with the rest, so that no pending face is lost
+                rec, n_rec = _push(rec, n_rec, t)
+                continue
             if (o0 > 0) == (o1 > 0) == (o2 > 0):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
@@ -180,7 +178,7 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                     _relink(NB, ext_a[(i + 2) % 3], n, ids[i])
                 for i in range(3):
                     if not _circumsphere(V, S, C, R2, ids[i]):
-                        return FAIL_DEGENERATE, n_tets, flips, np.array([T0, T1, T2])
+                        rec, n_rec = _push(rec, n_rec, ids[i])  # flat: left alone, reported
                     stack[top] = ids[i]
                     top += 1
                 flips += 1
@@ -203,6 +201,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             if m < 0 or _face_nb(S, NB, n, r) != m or R2[m] < 0.0:
                 rec, n_rec = _push(rec, n_rec, t)
                 continue  # edge p0-p1 has degree > 3, or the third tet is damaged: not now
+            if top + 2 > stack.shape[0]:
+                return FAIL_CAPACITY, n_tets, flips, none
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
             t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
             t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)
@@ -235,8 +235,10 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             n_tets -= 1
             A2 = m if A == last else A
             B2 = m if B == last else B
-            if not (okA and okB):
-                return FAIL_DEGENERATE, n_tets, flips, _pair(A2, B2)
+            if not okA:
+                rec, n_rec = _push(rec, n_rec, A2)  # flat: left alone, reported
+            if not okB:
+                rec, n_rec = _push(rec, n_rec, B2)
             stack[top] = A2
             stack[top + 1] = B2
             top += 2

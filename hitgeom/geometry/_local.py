@@ -6,9 +6,15 @@ around the damage is cut out and filled again with the Delaunay tetrahedra of it
 
 1. the region R is, in turn, the damaged tetrahedra with their face neighbours (``rings`` = 0:
    a sliver and its four, enough for most), the union of the stars of their vertices
-   (``rings`` = 1) and the stars of all vertices of that union (``rings`` = 2), less the
-   tetrahedra on super-vertices, which stay outside like the rest. Damage is taken one cluster
-   at a time (the damaged tetrahedra whose star regions touch), then all that is left at once;
+   (``rings`` = 1) and the stars of all vertices of that union (``rings`` = 2). Tetrahedra on
+   the super-vertices belong to a region like any other, and a super-vertex is a vertex of the
+   region like any other (the four are fixed points, ~20 extents away), but their stars are
+   not grown (each is the whole hull). That mends the flat slivers on the hull of the image
+   shell, which a registered interface's images make and which turn inside out step after
+   step (N = 4096 at sigma = 1, steady state: ~180 slivers invert per step, and in 12 of 13
+   steps whose repair failed without them, one lay on the hull). Damage is taken one
+   cluster at a time (the damaged tetrahedra whose star regions touch), then all that is left
+   at once;
 2. the Delaunay triangulation of R's vertices is built afresh (Bowyer-Watson);
 3. each boundary face of R (a face shared with a tetrahedron outside, which is intact) must be
    a face of that triangulation; its tetrahedron on the inner side (opposite the outside
@@ -16,10 +22,10 @@ around the damage is cut out and filled again with the Delaunay tetrahedra of it
 4. the filled tetrahedra replace R's and are linked to the outside across the boundary.
 
 Anything that does not fit — a boundary face missing from the new triangulation, a flood that
-leaks out of the region, a vertex left out, a super-vertex in the region — reports failure
-before the arrays are touched, and the next larger region is tried; past ``rings`` = 2 the caller
-rebuilds. A damaged tetrahedron on a super-vertex cannot be mended here (``FAIL_SUPER``). The new region is
-Delaunay inside; the faces on its boundary are left to the flip repair that follows.
+leaks out of the region, a vertex left out, a region reaching the outer faces of the
+super-tetrahedron (``FAIL_SUPER``) — reports failure before the arrays are touched, and the next
+larger region is tried; past ``rings`` = 2 the caller rebuilds. The new region is Delaunay
+inside; the faces on its boundary are left to the flip repair that follows.
 
 Arrays as in :mod:`hitgeom.geometry._bowyer_watson`.
 """
@@ -33,7 +39,7 @@ from . import _bowyer_watson as BW
 from ._bowyer_watson import _circumsphere, _orient
 
 OK = 0
-FAIL_SUPER = 1  # the region touches a super-vertex (the hull of the extended set)
+FAIL_SUPER = 1  # the region reaches an outer face of the super-tetrahedron
 FAIL_BUILD = 2  # the local Bowyer-Watson failed
 FAIL_MATCH = 3  # a boundary face is not a face of the local triangulation (or on the wrong side)
 FAIL_LEAK = 4  # the flood from the boundary left the region
@@ -41,6 +47,8 @@ FAIL_VERTEX = 5  # a vertex of the region is in no new tetrahedron
 FAIL_FLAT = 6  # a new tetrahedron is flat in the global coordinates
 FAIL_CAPACITY = 7
 
+#: star tokens per stamp (more than the vertices of any region: 4 MAX_REGION)
+STAR_TOKENS = 1 << 20
 #: largest region (tetrahedra) handled: damage along a tense interface can be one connected
 #: region of thousands of tetrahedra (N = 4096: ~3000 for 39 inverted slivers), still far
 #: cheaper to fill than a full rebuild
@@ -59,8 +67,9 @@ def _grown(arr, n):
 
 @njit(cache=True, inline="always")
 def _add_vertex(verts, home, nv, v, t, vmark, stamp):
-    """Append vertex v (held by tetrahedron t) unless it is marked already."""
-    if vmark[v] != stamp:
+    """Append vertex v (held by tetrahedron t) unless it is marked already (or a super-vertex,
+    whose star is the whole hull)."""
+    if vmark[v] != stamp and v >= 4:
         vmark[v] = stamp
         verts = _grown(verts, nv)
         home = _grown(home, nv)
@@ -71,9 +80,10 @@ def _add_vertex(verts, home, nv, v, t, vmark, stamp):
 
 
 @njit(cache=True)
-def _region(S, NB, seeds, rings, in_r, stamp, vmark):
+def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
     """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array;
-    tetrahedra on super-vertices are left out. Marks them ``in_r[t] = stamp``. Returns
+    the stars of super-vertices are not grown. Marks them ``in_r[t] = stamp``; ``smark`` marks
+    the tetrahedra of each star as it is walked (token ``stamp * STAR_TOKENS + star``). Returns
     ``(R, r)``, r = -1 past MAX_REGION tetrahedra."""
     R = np.empty(256, dtype=np.int64)
     r = 0
@@ -81,7 +91,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
         for s in seeds:
             for q in range(5):
                 t = s if q == 4 else NB[s, q]
-                if t < 0 or S[t, 0] < 4 or S[t, 1] < 4 or S[t, 2] < 4 or S[t, 3] < 4:
+                if t < 0:
                     continue
                 if in_r[t] != stamp:
                     in_r[t] = stamp
@@ -102,9 +112,11 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
         for vi in range(first, stop):
             v = verts[vi]
             t0 = home[vi]
+            token = stamp * STAR_TOKENS + vi
             # the star of v: flood over the faces that contain v
             head = 0
             tail = 0
+            smark[t0] = token
             if in_r[t0] != stamp:
                 in_r[t0] = stamp
                 R = _grown(R, r)
@@ -119,22 +131,17 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark):
                     if S[t, k] == v:
                         continue
                     n = NB[t, k]
-                    if n < 0 or S[n, 0] < 4 or S[n, 1] < 4 or S[n, 2] < 4 or S[n, 3] < 4:
-                        continue  # tets on super-vertices stay outside the region
+                    if n < 0:
+                        continue
                     has_v = False
                     for y in range(4):
                         if S[n, y] == v:
                             has_v = True
                     if not has_v:
                         continue
-                    # visited in this star?
-                    dup = False
-                    for q in range(tail):
-                        if queue[q] == n:
-                            dup = True
-                            break
-                    if dup:
+                    if smark[n] == token:  # visited in this star
                         continue
+                    smark[n] = token
                     queue = _grown(queue, tail)
                     queue[tail] = n
                     tail += 1
@@ -167,17 +174,17 @@ def _key(a, b, c, m):
 
 def workspace(cap: int, n_vertices: int):
     """Marks that :func:`retriangulate` reuses across calls, so that no call costs O(all
-    tetrahedra): (tetrahedron marks, vertex marks), int64."""
-    return np.zeros(cap, dtype=np.int64), np.zeros(n_vertices, dtype=np.int64)
+    tetrahedra): (tetrahedron marks, vertex marks, star marks of tetrahedra), int64."""
+    return np.zeros(cap, dtype=np.int64), np.zeros(n_vertices, dtype=np.int64), np.zeros(cap, dtype=np.int64)
 
 
 @njit(cache=True)
-def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
+def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, smark, stamp):
     """Re-triangulate the damage around the tetrahedra ``seeds``, one cluster at a time (the
     seeds whose regions overlap), each with the stars of its vertices (``rings`` = 1) or, where
     that does not fit, of all their vertices (``rings`` = 2).
 
-    ``tmark`` (>= capacity) and ``vmark`` (>= vertices) come from :func:`workspace`; ``stamp``
+    ``tmark``, ``smark`` (>= capacity) and ``vmark`` (>= vertices) come from :func:`workspace`; ``stamp``
     exceeds every stamp used on them before.
 
     Returns ``(status, n_tets, new, stamp)``: ``new`` lists the slots of the new tetrahedra,
@@ -197,7 +204,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
         done[i] = True
         while True:  # gather the seeds inside the cluster's region
             stamp += 2
-            _, r = _region(S, NB, cluster[:nc], 1, tmark, stamp, vmark)
+            _, r = _region(S, NB, cluster[:nc], 1, tmark, stamp, vmark, smark)
             if r <= 0:
                 break
             grew = False
@@ -220,7 +227,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
         status = FAIL_CAPACITY
         for rings in (0, 1, 2):
             stamp += 2
-            status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, stamp,
+            status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, smark, stamp,
                                          pending, new[:n_new])
             if status == OK:
                 break
@@ -233,7 +240,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
                     nc += 1
             for rings in (1, 2):
                 stamp += 2
-                status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, stamp,
+                status, n_tets, made = _fill(V, S, NB, C, R2, n_tets, cluster[:nc], rings, tmark, vmark, smark, stamp,
                                              pending, new[:n_new])
                 if status == OK:
                     break
@@ -250,18 +257,15 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, stamp):
 
 
 @njit(cache=True)
-def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, stamp, pending, made):
+def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, smark, stamp, pending, made):
     """One region: cut out the stars around ``seeds`` and fill them with the Delaunay
     tetrahedra of their vertices. Slots moved by the compaction are renamed in ``pending`` and
     ``made`` too. Returns ``(status, n_tets, new)``; on failure the arrays are unchanged."""
     cap = S.shape[0]
     m_v = V.shape[0]
     empty = np.empty(0, dtype=np.int64)
-    for t in seeds:
-        if S[t, 0] < 4 or S[t, 1] < 4 or S[t, 2] < 4 or S[t, 3] < 4:
-            return FAIL_SUPER, n_tets, empty
     in_r = tmark
-    R, r = _region(S, NB, seeds, rings, in_r, stamp, vmark)
+    R, r = _region(S, NB, seeds, rings, in_r, stamp, vmark, smark)
     if r <= 0:
         return FAIL_CAPACITY, n_tets, empty
     # vertices of the region (global ids); local number 4 + position
@@ -271,8 +275,6 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, stamp, pending, m
         t = R[i]
         for x in range(4):
             v = S[t, x]
-            if v < 4:
-                return FAIL_SUPER, n_tets, empty
             if vmark[v] != stamp + 1:
                 vmark[v] = stamp + 1
                 W[w] = v
@@ -336,7 +338,10 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, stamp, pending, m
     for s in range(4):
         for d in range(3):
             VL[s, d] = 0.5 * (lo[d] + hi[d]) + 20.0 * ext * sgn[s, d]
-    lcap = 9 * (4 + w) + 1024
+    # room for the tetrahedra: a Delaunay triangulation of m points has at most m (m - 3) / 2
+    # (the bound that matters for the small regions, whose scratch arrays are most of their cost)
+    m_l = 4 + w
+    lcap = min(m_l * (m_l - 3) // 2 + 16, 12 * m_l + 1024)
     SL, NL, CL, RL = BW.init(VL, 0, lcap)
     span = np.empty(3)
     for d in range(3):

@@ -175,9 +175,9 @@ class KineticTriangulation:
                 return FL.OK
             if len(damaged) == 0:
                 return f"flips:{status}"
-            tmark, vmark = self._workspace()
+            tmark, vmark, smark = self._workspace()
             local, st.n_tets, start, self._stamp = LR.retriangulate(st.V, st.S, st.NB, st.C, st.R2, st.n_tets,
-                                                                    damaged, tmark, vmark, self._stamp + 2)
+                                                                    damaged, tmark, vmark, smark, self._stamp + 2)
             if local != LR.OK:
                 return f"local:{local}"
             self.counters["local_rebuilds"] += 1

@@ -76,6 +76,30 @@ def test_long_runs_match_fresh_builds_every_step(s0, sigma):
     assert kt.counters["full_rebuilds"] <= 0.03 * kt.counters["steps"]
 
 
+@pytest.mark.slow
+def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
+    """The steady state of a bilayer at sigma = 1 (1500 steps in: a registered interface whose
+    images make flat slivers on the hull of the image shell, which turn inside out step after
+    step) is carried by flips and local re-triangulations that include tetrahedra on the
+    super-vertices: 300 steps, each compared with a fresh build, with full rebuilds only where
+    the points drifted beyond the image padding."""
+    p = SimParams(n=216, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
+    ri, rd = _generators(p.seed)
+    pts, types, box = initial_state(p, ri)
+    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    kt = KineticTriangulation(box)
+    for _ in range(1500):
+        s, _ = step(s, p, rd, kt)
+    kt = KineticTriangulation(box)
+    for _ in range(300):
+        _compare(kt, s.positions, box, types, ftol=5e-11)
+        s, _ = step(s, p, rd, kt)
+    c = kt.counters
+    assert c["local_rebuilds"] >= 150  # measured 299 in 300 steps: slivers on nearly every step
+    assert set(kt.reasons) <= {"drift"}, kt.reasons
+    assert c["full_rebuilds"] <= 1 + 0.02 * c["steps"]
+
+
 def test_local_retriangulation_mends_what_flips_cannot():
     """One point moved by a quarter spacing turns tetrahedra inside out: the damaged region is
     re-triangulated locally (no full rebuild), and the result is that of a fresh build."""
@@ -92,10 +116,10 @@ def test_local_retriangulation_mends_what_flips_cannot():
         _compare(kt, np.mod(q, box), box, types)
         local += kt.counters["local_rebuilds"]
         full += kt.counters["full_rebuilds"] - 1
-    assert local >= 6  # measured 8 of 20 moves (9 more are mended by flips alone)
-    # measured 3: damage on tetrahedra of the shell's hull (super-vertices), or a region whose
-    # boundary is not Delaunay yet; the result is exact either way (compared above)
-    assert full <= 4
+    assert local >= 8  # measured 10 of 20 moves (the others are mended by flips alone)
+    # measured 1: a region that reaches the outer faces of the super-tetrahedron; the result is
+    # exact either way (compared above)
+    assert full <= 2
 
 
 def test_from_a_lattice_and_with_large_moves():
