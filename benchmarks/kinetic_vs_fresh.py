@@ -1,0 +1,66 @@
+"""The kinetic engine against fresh builds, step after step, at any size and state.
+
+Usage: python benchmarks/kinetic_vs_fresh.py [--n 512] [--warmup 1500] [--steps 300]
+
+A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps with the kinetic engine; then, for
+``--steps`` steps, the kinetic tessellation of each state is compared with a fresh build of the
+same points: face counts, volumes and areas (rtol 1e-11) and forces (largest difference over the
+largest force). Prints the steps that differ, the force differences and the engine's counters
+(full rebuilds and why). The tests do the same at N <= 216; this is for the sizes and the long
+warm-ups that are too slow for them.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=512)
+    ap.add_argument("--warmup", type=int, default=1500)
+    ap.add_argument("--steps", type=int, default=300)
+    args = ap.parse_args(argv)
+
+    from hitgeom.geometry import tessellate
+    from hitgeom.geometry.kinetic import KineticTriangulation
+    from hitgeom.sim import SimParams, State, energy_of, step
+    from hitgeom.sim.dynamics import random_unit_vectors
+    from hitgeom.sim.initial import initial_state
+    from hitgeom.sim.run import _generators
+
+    p = SimParams(n=args.n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
+    ri, rd = _generators(p.seed)
+    pts, types, box = initial_state(p, ri)
+    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    kt = KineticTriangulation(box)
+    for _ in range(args.warmup):
+        s, _ = step(s, p, rd, kt)
+    kt = KineticTriangulation(box)  # counters from here
+    rel, bad = [], 0
+    for i in range(args.steps):
+        a = kt.tessellate(s.positions, gradients=True)
+        b = tessellate(s.positions, box, gradients=True)
+        same = (np.array_equal(a.n_faces, b.n_faces) and np.allclose(a.volumes, b.volumes, rtol=1e-11, atol=1e-13)
+                and np.allclose(a.areas, b.areas, rtol=1e-11, atol=1e-13))
+        _, wa = energy_of(a, types, s0=p.s0, sigma=p.sigma)
+        _, wb = energy_of(b, types, s0=p.s0, sigma=p.sigma)
+        fa, fb = -a.gradient(*wa), -b.gradient(*wb)
+        rel.append(np.abs(fa - fb).max() / np.abs(fb).max())
+        if not same or rel[-1] > 5e-11:
+            bad += 1
+            print(f"step {i}: differs (geometry equal: {same}, force difference {rel[-1]:.2e})")
+        s, _ = step(s, p, rd, kt)
+    c = kt.counters
+    # each loop calls the engine twice (the comparison, then the step on the same points)
+    print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "
+          f"force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")
+    print(f"full rebuilds {c['full_rebuilds']} (the first build included), local re-triangulations "
+          f"{c['local_rebuilds']}, flips per step {c['flips'] / args.steps:.0f}; why repairs gave up: "
+          f"{kt.reasons or 'never'}")
+
+
+if __name__ == "__main__":
+    main()
