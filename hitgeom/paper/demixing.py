@@ -54,6 +54,67 @@ def dp_max(sizes=SIZES, seeds=(0, 1, 2)) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def domain_structure(points, types, box) -> dict:
+    """How a tissue is sorted: its same-type domains and how much interface they have.
+
+    DP falls short of DP_max (one flat slab of each type) either because the types are not
+    fully segregated (several domains of a type, each with its own interface) or because one
+    domain per type has a larger, curved interface. This tells the two apart.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Cell centres (any periodic images; wrapped here).
+    types : (N,) array
+        Cell types (two values).
+    box : (3,) array
+        Periodic box lengths (l0).
+
+    Returns
+    -------
+    dict
+        ``dp`` (mean DP_i); for each type t: ``domains_t`` (connected components of same-type
+        contacts, a periodic slab counting once) and ``largest_t`` (fraction of that type's
+        cells in its largest domain); ``interface_fraction`` (cells with a heterotypic
+        neighbour); ``interface_area`` (total heterotypic facet area, l0^2) and
+        ``interface_area_over_flat`` (that over 2 Lx Ly, the area of the two flat interfaces
+        of a z-split slab; other orientations of a flat slab give Ly Lz or Lx Lz instead, equal
+        in a cubic box).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from ..geometry import tessellate
+    from ..geometry._validate import wrap
+    from ..sim.observables import demixing
+
+    box = np.asarray(box, float).reshape(3)
+    types = np.asarray(types)
+    tess = tessellate(wrap(np.asarray(points, float), box), box)
+    n = tess.n_cells
+    pairs = tess.facet_pairs
+    area = tess.facet_areas
+    live = ~tess.facet_zero_area
+    i, j = pairs[live, 0], pairs[live, 1]
+    same = types[i] == types[j]
+    graph = coo_matrix((np.ones(int(same.sum())), (i[same], j[same])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    dp = demixing(tess, types)
+    out = {"n": int(n), "dp": float(dp.mean())}
+    for t in np.unique(types):
+        mine = comp[types == t]
+        sizes = np.bincount(np.unique(mine, return_inverse=True)[1])
+        out[f"domains_{t}"] = int(len(sizes))
+        out[f"largest_{t}"] = float(sizes.max() / len(mine))
+    het = np.zeros(n, dtype=bool)
+    het[i[~same]] = True
+    het[j[~same]] = True
+    out["interface_fraction"] = float(het.mean())
+    out["interface_area"] = float(area[live][~same].sum())
+    out["interface_area_over_flat"] = out["interface_area"] / (2.0 * box[0] * box[1])
+    return out
+
+
 def dp_scaling(table: pd.DataFrame) -> pd.DataFrame:
     """Straight-line fits of DP_max against N^(1/3) and against N^(-1/3).
 

@@ -70,3 +70,26 @@ def test_the_sorting_campaign_file_is_the_papers(tmp_path):
     bad.write_text("[sorting]\nsigmas = [0.1]\n")
     with pytest.raises(ValueError, match="unknown"):
         read_sorting_config(bad)
+
+
+def test_domain_structure_tells_one_slab_from_two():
+    """One slab per type: one domain each and the interface area of two rough planes; the same
+    points split into four alternating layers: two domains of each type and twice the area."""
+    from hitgeom.paper.demixing import domain_structure
+    from hitgeom.sim.initial import random_points
+
+    p, box = random_points(1728, np.random.default_rng(0))  # layers 3 spacings thick below
+    one = domain_structure(p, (p[:, 2] >= box[2] / 2).astype(int), box)
+    assert (one["domains_0"], one["domains_1"], one["largest_0"], one["largest_1"]) == (1, 1, 1.0, 1.0)
+    # Voronoi facets of Poisson points are rough: ~1.47 times the planes' area (measured)
+    assert 1.2 < one["interface_area_over_flat"] < 1.8
+    layers = (np.floor(p[:, 2] / (box[2] / 4)).astype(int) % 2)
+    two = domain_structure(p, layers, box)
+    assert (two["domains_0"], two["domains_1"]) == (2, 2)
+    assert two["largest_0"] == pytest.approx(0.5, abs=0.1)
+    assert two["interface_area"] == pytest.approx(2 * one["interface_area"], rel=0.15)
+    assert two["dp"] < one["dp"]
+    # the mean of DP_i agrees with the simulation's observable
+    from hitgeom.sim.observables import demixing
+
+    assert one["dp"] == pytest.approx(demixing(tessellate(p, box), (p[:, 2] >= box[2] / 2).astype(int)).mean())
