@@ -20,6 +20,16 @@ import pandas as pd
 SIZES = (64, 125, 216, 512, 1000, 1728, 4096)
 
 
+def flat_bilayer(n: int, seed: int = 0):
+    """A maximally segregated bilayer: ``n`` Poisson points in a cube of unit mean cell volume,
+    types split by z (two flat interfaces). Returns ``(points, types, box)``."""
+    from ..sim.initial import assign_types, random_points
+
+    rng = np.random.default_rng([int(n), int(seed)])
+    p, box = random_points(int(n), rng)
+    return p, assign_types(p, box, "slab", rng), box
+
+
 def dp_max(sizes=SIZES, seeds=(0, 1, 2)) -> pd.DataFrame:
     """DP of maximally segregated bilayers (Poisson points, types split by z).
 
@@ -37,15 +47,12 @@ def dp_max(sizes=SIZES, seeds=(0, 1, 2)) -> pd.DataFrame:
         (mean DP_i of those).
     """
     from ..geometry import tessellate
-    from ..sim.initial import assign_types, random_points
     from ..sim.observables import demixing
 
     rows = []
     for n in sizes:
         for seed in seeds:
-            rng = np.random.default_rng([int(n), int(seed)])
-            p, box = random_points(int(n), rng)
-            t = assign_types(p, box, "slab", rng)
+            p, t, box = flat_bilayer(n, seed)
             dp = demixing(tessellate(p, box), t)
             interface = dp < 1.0
             rows.append({"n": int(n), "seed": int(seed), "n_cbrt": float(n) ** (1 / 3), "dp": float(dp.mean()),
