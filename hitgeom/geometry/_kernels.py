@@ -149,6 +149,19 @@ def _bin_points(X, box, nc):
     return counts, order
 
 
+@njit(cache=True, inline="always")
+def _is_vertex(P, S, t, y0, y1, y2, r2):
+    """Whether the point y is a vertex of tetrahedron t (to rounding: 1e-10 of the radius). A
+    sliver's circumcentre is good to ~1e-10 of its radius only, so its own vertices can test
+    as inside its sphere."""
+    for x in range(4):
+        v = S[t, x]
+        e = (P[v, 0] - y0) ** 2 + (P[v, 1] - y1) ** 2 + (P[v, 2] - y2) ** 2
+        if e <= 1e-20 * r2:
+            return True
+    return False
+
+
 @njit(cache=True)
 def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present,
                      present, layers):
@@ -257,7 +270,7 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
                             inside_set = not (y0 < lo[0] or y0 >= hi[0] or y1 < lo[1] or y1 >= hi[1]
                                               or y2 < lo[2] or y2 >= hi[2])
                         if inside_set:
-                            if check_present:
+                            if check_present and not _is_vertex(P, S, t, y0, y1, y2, r2):
                                 fatal = True
                             continue
                         bad = True

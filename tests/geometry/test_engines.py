@@ -53,3 +53,21 @@ def test_void_in_the_padding_is_seen():
         t = tessellate(p, box, method=method)
         np.testing.assert_allclose(t.volumes, [0.25866641, 0.29426618, 0.91121434, 0.53585299], rtol=1e-6)
         assert t.volumes.sum() == pytest.approx(np.prod(box), rel=1e-12)
+
+
+def test_a_minimised_state_with_slivers_stays_on_the_fast_path():
+    """A minimised bilayer's slivers have circumcentres good to ~1e-10 of their radius only, so
+    the verification once saw a sliver's own vertices inside its sphere and sent every such
+    state to Qhull (4x slower). The fast path now keeps it, and agrees with Qhull."""
+    from pathlib import Path
+
+    d = np.load(Path(__file__).parents[1] / "data" / "minimised_bilayer_216.npz")
+    a = tessellate(d["positions"], d["box"])
+    b = tessellate(d["positions"], d["box"], method="qhull")
+    assert a.diagnostics["method"] == "bowyer-watson"
+    assert b.diagnostics["method"].startswith("qhull")
+    # near-ties at the many-fold vertices may be split either way: the geometry agrees to the
+    # areas of the tiny facets in between (measured 1e-11 in volume, 6e-11 in area)
+    np.testing.assert_allclose(a.volumes, b.volumes, atol=1e-9)
+    np.testing.assert_allclose(a.areas, b.areas, atol=1e-8)
+    assert a.volumes.sum() == pytest.approx(np.prod(d["box"]), rel=1e-12)
