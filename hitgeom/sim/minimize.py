@@ -54,8 +54,8 @@ class MinimizeResult:
 class _Objective:
     """Energy and forces with evaluation counting and the last good state remembered."""
 
-    def __init__(self, types, box, s0, sigma, kv, bar=None):
-        self.types, self.box, self.bar = types, box, bar
+    def __init__(self, types, box, s0, sigma, kv, bar=None, engine=None):
+        self.types, self.box, self.bar, self.engine = types, box, bar, engine
         self.s0, self.sigma, self.kv = s0, sigma, kv
         self.n_eval = 0
         self.best = None  # (energy, points, forces) of the lowest energy seen
@@ -64,7 +64,14 @@ class _Objective:
     def __call__(self, x):
         self.n_eval += 1
         p = wrap(np.asarray(x, float).reshape(-1, 3), self.box)
-        tess = tessellate(p, self.box)
+        if self.engine is not None:
+            try:
+                tess = self.engine.tessellate(p)
+            except GeometryError:
+                self.engine.reset()  # whatever it kept, the next evaluation starts afresh
+                raise
+        else:
+            tess = tessellate(p, self.box)
         e, w = energy_of(tess, self.types, s0=self.s0, sigma=self.sigma, kv=self.kv)
         f = -tess.gradient(*w)
         self.last = (e, p, f)
@@ -111,7 +118,7 @@ def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
 
 def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
              method: str = "fire", ftol: float = 1e-9, max_iter: int = 100_000,
-             polish: bool = True, progress: bool = False) -> MinimizeResult:
+             polish: bool = True, kinetic: bool = True, progress: bool = False) -> MinimizeResult:
     """Minimise the Voronoi energy from ``points``.
 
     Parameters
@@ -131,6 +138,11 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         When CG or L-BFGS stop short of ``ftol`` because the energy no longer changes in double
         precision (their line searches need energy decreases, which vanish as ~|F|^2), continue
         with FIRE, which only needs forces, from their best state.
+    kinetic : bool
+        Keep the triangulation between evaluations and repair it
+        (:class:`~hitgeom.geometry.kinetic.KineticTriangulation`), as the dynamics does: the same
+        tessellation as a fresh build, at a fraction of the cost (a FIRE iteration of a minimised
+        N = 216 bilayer: ~1.5 ms instead of ~7). False builds afresh at every evaluation.
     progress : bool
         Show a progress bar (evaluations, energy per cell, max |F|) on stderr.
 
@@ -150,7 +162,12 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         from tqdm.auto import tqdm
 
         bar = tqdm(desc=f"minimize ({method})", unit="eval", dynamic_ncols=True)
-    obj = _Objective(t, b, s0, sigma, kv, bar)
+    engine = None
+    if kinetic:
+        from ..geometry.kinetic import KineticTriangulation
+
+        engine = KineticTriangulation(b)
+    obj = _Objective(t, b, s0, sigma, kv, bar, engine)
     try:
         if method == "fire":
             _, _, _, message = _fire(obj, p0.ravel(), ftol, max_iter)

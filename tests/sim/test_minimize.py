@@ -19,6 +19,19 @@ def test_fluid_minimises_to_zero_energy(method):
     assert np.abs(f).max() == pytest.approx(res.max_force, abs=1e-12)
 
 
+def test_kinetic_and_fresh_triangulations_minimise_alike():
+    """The minimiser keeps and repairs the triangulation between evaluations by default; away
+    from degenerate vertices that is the same path as fresh builds (measured: energies equal to
+    1e-14, points to 7e-12 after 200 FIRE iterations)."""
+    points, box = data.random_points(64, seed=3)
+    types = np.arange(64) % 2
+    a = minimize(points, types, box, s0=5.6, sigma=0.5, max_iter=200, kinetic=False)
+    b = minimize(points, types, box, s0=5.6, sigma=0.5, max_iter=200)
+    assert b.n_evaluations == a.n_evaluations
+    assert b.energy == pytest.approx(a.energy, rel=1e-10)
+    np.testing.assert_allclose(b.points, a.points, atol=1e-8)
+
+
 def test_bcc_is_already_minimal():
     points, box = data.bcc(3)
     res = minimize(points, np.zeros(len(points), int), box, s0=5.3147, ftol=1e-9)
