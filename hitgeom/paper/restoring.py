@@ -185,7 +185,7 @@ def residual_forces(points, types, box, *, s0: float, sigma: float, floor: float
 
 
 def fire_trace(points, types, box, *, s0: float, sigma: float, max_iter: int = 10_000, every: int = 250,
-               ftol: float = NOISE_FLOOR) -> pd.DataFrame:
+               ftol: float = NOISE_FLOOR, kinetic: bool = True) -> pd.DataFrame:
     """How energy and forces evolve along one FIRE minimisation (the one :func:`restoring_sweep`
     runs), to choose its ``max_iter``.
 
@@ -199,6 +199,9 @@ def fire_trace(points, types, box, *, s0: float, sigma: float, max_iter: int = 1
         Record every this many evaluations.
     ftol : float
         Force tolerance (energy per l0) at which FIRE stops.
+    kinetic : bool
+        Keep and repair the triangulation between evaluations, as :func:`hitgeom.sim.minimize`
+        does by default; False builds it afresh at every evaluation.
 
     Returns
     -------
@@ -234,7 +237,12 @@ def fire_trace(points, types, box, *, s0: float, sigma: float, max_iter: int = 1
 
     b = as_box(box)
     p0 = wrap(np.asarray(points, float).reshape(-1, 3), b)
-    _fire(_Recorder(as_types(types, len(p0)), b, s0, sigma, 1.0), p0.ravel(), ftol, max_iter)
+    engine = None
+    if kinetic:
+        from ..geometry.kinetic import KineticTriangulation
+
+        engine = KineticTriangulation(b)
+    _fire(_Recorder(as_types(types, len(p0)), b, s0, sigma, 1.0, None, engine), p0.ravel(), ftol, max_iter)
     return pd.DataFrame(rows)
 
 
