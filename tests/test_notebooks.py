@@ -19,6 +19,8 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
 
     monkeypatch.setenv("HITGEOM_QUICK", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    # the long campaigns' tables (docs/paper/), which notebooks read from the source tree
+    monkeypatch.setenv("HITGEOM_PAPER_TABLES", str(Path(__file__).parents[1] / "docs" / "paper"))
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
