@@ -74,6 +74,9 @@ def test_sorting_quick_resumes(tmp_path, capsys):
     summ = pd.read_csv(tmp_path / "sorting_summary.csv")
     assert sorted(summ["sigma"]) == [0.01, 1.0] and (summ["steps"] == 400).all()
     assert (tmp_path / "sorting.png").stat().st_size > 5000
+    dom = pd.read_csv(tmp_path / "sorting_domains.csv")  # the two runs' end states, then the flat bilayer
+    assert list(dom["step"]) == [400, 400, 0] and dom["sigma"].isna().tolist() == [False, False, True]
+    assert (dom[["domains_0", "domains_1"]].iloc[-1] == 1).all()
     stamp = (tmp_path / "runs" / "sigma-1.0000" / "checkpoint.npz").stat().st_mtime_ns
     assert main(["paper", "sorting", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0  # done: nothing rerun
     assert (tmp_path / "runs" / "sigma-1.0000" / "checkpoint.npz").stat().st_mtime_ns == stamp

@@ -277,6 +277,28 @@ def sorting_campaign(outdir, *, sigma=SORTING_SIGMAS, n: int = 512, s0: float = 
     return sorting_table(outdir)
 
 
+def sorting_domains(outdir, *, n: int | None = None) -> pd.DataFrame:
+    """:func:`domain_structure` of the last checkpoint of every run of a
+    :func:`sorting_campaign` directory, one row per run (``sigma``, ``step``, ``time``), and,
+    with ``n``, a last row for the flat bilayer of that size that DP_max is made of
+    (:func:`flat_bilayer`, seed 0; ``sigma`` NaN)."""
+    from pathlib import Path
+
+    from ..sim import SimParams
+
+    rows = []
+    for d in sorted(Path(outdir).glob("sigma-*")):
+        if not (d / "checkpoint.npz").exists():
+            continue
+        c = np.load(d / "checkpoint.npz")
+        sigma = SimParams.from_toml(d / "params.toml").sigma
+        rows.append({"sigma": sigma, "step": int(c["step"]), "time": float(c["time"]),
+                     **domain_structure(c["positions"], c["types"], c["box"])})
+    if n is not None:
+        rows.append({"sigma": np.nan, "step": 0, "time": 0.0, **domain_structure(*flat_bilayer(n))})
+    return pd.DataFrame(rows)
+
+
 def sorting_table(outdir) -> pd.DataFrame:
     """The logs of a :func:`sorting_campaign` directory, one row per run and logged step.
 

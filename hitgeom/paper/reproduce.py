@@ -203,7 +203,7 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
     The runs live in ``OUTDIR/runs/`` and are resumed by the next call with the same
     ``outdir``; ``config`` is a campaign file (``sim/sorting.toml``), ``budget_min`` the
     wall-clock minutes this call may spend (default: until every run is done)."""
-    from .demixing import SORTING_DEFAULTS, dp_max, read_sorting_config, sorting_campaign
+    from .demixing import SORTING_DEFAULTS, dp_max, read_sorting_config, sorting_campaign, sorting_domains
 
     plt = _agg()
     cfg = read_sorting_config(config) if config else dict(SORTING_DEFAULTS)
@@ -233,8 +233,9 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
     axes[1].set_xlabel("t (model units)")
     axes[1].set_ylabel("MSD (l0^2)")
     fig.tight_layout()
+    domains = sorting_domains(outdir / "runs", n=int(cfg["n"]))
     return {"table": _csv(t, outdir / "sorting_log.csv"), "summary": _csv(summary, outdir / "sorting_summary.csv"),
-            "figure": _png(fig, outdir / "sorting.png")}
+            "domains": _csv(domains, outdir / "sorting_domains.csv"), "figure": _png(fig, outdir / "sorting.png")}
 
 
 def prisms(outdir: Path, **_) -> dict:
