@@ -143,7 +143,8 @@ def test_grown_states_resume_and_feed_the_sweep(tmp_path):
     assert res["summary"].set_index("sigma").loc[0.2, "n_states"] == 2
     r = res["residuals"]
     assert len(r) == 2 and (r["n"] == 64).all() and (r["share_top"] >= r["share_top5"]).all()
-    assert (r["max_force"] == m.loc[r["state"], "max_force"].to_numpy()).all()
+    # a fresh tessellation of the minimised points gives the minimiser's forces (no many-fold vertex here)
+    assert r["max_force"].to_numpy() == pytest.approx(m.loc[r["state"], "max_force"].to_numpy(), rel=1e-6)
 
 
 def test_grown_snapshots_of_one_run(tmp_path):
