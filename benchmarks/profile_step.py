@@ -1,9 +1,11 @@
 """Where the time of a kinetic dynamics step goes, stage by stage.
 
-Usage: python benchmarks/profile_step.py [--n 512] [--steps 100] [--warmup 200]
+Usage: python benchmarks/profile_step.py [--n 512] [--steps 100] [--warmup 200] [--repeat 1]
 
 A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps, then ``--steps`` kinetic steps are timed
-with every stage wrapped in a timer (flip repair, local re-triangulation, image check, the
+(``--repeat`` times from a copy of the same warmed-up state and engine, the best time of each
+stage kept: the same steps, so two versions of the code can be compared on a busy machine,
+e.g. with ``PYTHONPATH`` pointing at a worktree of another commit) with every stage wrapped in a timer (flip repair, local re-triangulation, image check, the
 triangulation handed to the geometry, facet rings, facet geometry, cell sums, forces, energy);
 "other" is the rest of the step (Python). Printed per step, in ms.
 """
@@ -22,7 +24,10 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args(argv)
+
+    import copy
 
     from hitgeom.geometry import _kernels as K
     from hitgeom.geometry import kinetic as KM
@@ -60,15 +65,24 @@ def main(argv=None):
                                 (K, "facet_geometry", "facet geometry"), (K, "cell_moments", "cell sums"),
                                 (K, "weighted_gradient", "forces"), (D, "energy_of", "energy")]:
         timed(module, name, label)
-    t0 = time.perf_counter()
-    for _ in range(args.steps):
-        s, _ = step(s, p, rd, engine)
-    total = time.perf_counter() - t0
+    best, counters = None, None
+    for _ in range(args.repeat):
+        s1, e1, rd1 = copy.deepcopy((s, engine, rd))
+        spent.clear()
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            s1, _ = step(s1, p, rd1, e1)
+        row = dict(spent)
+        row["total"] = time.perf_counter() - t0
+        row["other"] = row["total"] - sum(spent.values())
+        best = row if best is None else {k: min(best.get(k, np.inf), v) for k, v in row.items()}
+        counters = {k: e1.counters[k] - engine.counters[k] for k in engine.counters}
     per = 1e3 / args.steps
-    print(f"N = {n}: {total * per:.2f} ms per kinetic step ({engine.counters})")
-    for label, t in sorted(spent.items(), key=lambda kv: -kv[1]):
-        print(f"  {label:24s} {t * per:7.3f} ms")
-    print(f"  {'other':24s} {(total - sum(spent.values())) * per:7.3f} ms")
+    print(f"N = {n}: {best['total'] * per:.2f} ms per kinetic step (best of {args.repeat}; {counters})")
+    for label, t in sorted(best.items(), key=lambda kv: -kv[1]):
+        if label not in ("total", "other"):
+            print(f"  {label:24s} {t * per:7.3f} ms")
+    print(f"  {'other':24s} {best['other'] * per:7.3f} ms")
 
 
 if __name__ == "__main__":
