@@ -48,6 +48,8 @@ def main(argv=None):
 
     spent = defaultdict(float)
 
+    damaged = []
+
     def timed(module, name, label):
         f = getattr(module, name)
 
@@ -55,6 +57,8 @@ def main(argv=None):
             t0 = time.perf_counter()
             out = f(*a, **k)
             spent[label] += time.perf_counter() - t0
+            if label == "local re-triangulation":
+                damaged.append(len(a[6]))  # the damaged tetrahedra handed over (seeds)
             return out
 
         setattr(module, name, wrapper)
@@ -69,6 +73,7 @@ def main(argv=None):
     for _ in range(args.repeat):
         s1, e1, rd1 = copy.deepcopy((s, engine, rd))
         spent.clear()
+        damaged.clear()
         t0 = time.perf_counter()
         for _ in range(args.steps):
             s1, _ = step(s1, p, rd1, e1)
@@ -79,6 +84,8 @@ def main(argv=None):
         counters = {k: e1.counters[k] - engine.counters[k] for k in engine.counters}
     per = 1e3 / args.steps
     print(f"N = {n}: {best['total'] * per:.2f} ms per kinetic step (best of {args.repeat}; {counters})")
+    print(f"  damaged tetrahedra (inverted, flat or stuck) handed to local re-triangulation: "
+          f"{sum(damaged) / args.steps:.1f} per step")
     for label, t in sorted(best.items(), key=lambda kv: -kv[1]):
         if label not in ("total", "other"):
             print(f"  {label:24s} {t * per:7.3f} ms")
