@@ -52,7 +52,7 @@ def _flat_scale(V, a, b, c, d):
     return _FLAT * e * np.sqrt(e)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _circumsphere(V, S, C, R2, t):
     """Store the circumsphere of tetrahedron ``t``; False (and R2 = -1) if it is flat."""
     p0 = S[t, 0]

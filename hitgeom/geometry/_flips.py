@@ -35,33 +35,26 @@ def _real(S, t):
 
 
 @njit(cache=True, inline="always")
-def _opposite(S, NB, t, k):
-    """(neighbour across face k of t, index of that face in it, its apex)."""
-    n = NB[t, k]
-    if n < 0:
-        return -1, -1, -1
-    for j in range(4):
-        if NB[n, j] == t:
-            return n, j, S[n, j]
-    return -1, -1, -1
+def _apex(S, n, t, k):
+    """The vertex of neighbour ``n`` opposite the face it shares with ``t`` (face k of t): the
+    one vertex not on the face, found without a search (the vertex sums differ by it)."""
+    return S[n, 0] + S[n, 1] + S[n, 2] + S[n, 3] - (S[t, 0] + S[t, 1] + S[t, 2] + S[t, 3] - S[t, k])
 
 
 @njit(cache=True, inline="always")
 def _violates(V, S, NB, C, R2, t, k):
-    n, j, b = _opposite(S, NB, t, k)
+    n = NB[t, k]
     if n < 0 or R2[t] < 0.0 or R2[n] < 0.0:
         return False
+    b = _apex(S, n, t, k)
     d = (V[b, 0] - C[t, 0]) ** 2 + (V[b, 1] - C[t, 1]) ** 2 + (V[b, 2] - C[t, 2]) ** 2
     return d < R2[t] * (1.0 - _INSPHERE_RTOL)
 
 
 @njit(cache=True, inline="always")
 def _face_nb(S, NB, t, v):
-    """Neighbour of t across the face opposite its vertex v."""
-    for x in range(4):
-        if S[t, x] == v:
-            return NB[t, x]
-    return -2
+    """Neighbour of t across the face opposite its vertex v (which t has), without branches."""
+    return NB[t, (S[t, 1] == v) * 1 + (S[t, 2] == v) * 2 + (S[t, 3] == v) * 3]
 
 
 @njit(cache=True)
@@ -118,12 +111,19 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             if not _circumsphere(V, S, C, R2, t):
                 rec, n_rec = _push(rec, n_rec, t)
                 continue
+            # each face once, from its later tetrahedron (the earlier one's sphere is known);
+            # all four tested without an early exit, which branches less and is faster
+            lim = R2[t] * (1.0 - _INSPHERE_RTOL)
+            viol = False
             for k in range(4):
-                # each face once, from its later tetrahedron (the earlier one's sphere is known)
-                if NB[t, k] < t and _violates(V, S, NB, C, R2, t, k):
-                    stack[top] = t
-                    top += 1
-                    break
+                n = NB[t, k]
+                if n < t and n >= 0 and R2[n] >= 0.0:
+                    b = _apex(S, n, t, k)
+                    d = (V[b, 0] - C[t, 0]) ** 2 + (V[b, 1] - C[t, 1]) ** 2 + (V[b, 2] - C[t, 2]) ** 2
+                    viol |= d < lim
+            if viol:
+                stack[top] = t
+                top += 1
     else:
         for t in start:
             if t < n_tets:
@@ -131,6 +131,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 top += 1
     flips = 0
     f = np.empty(3, dtype=np.int64)
+    ext_a = np.empty(3, dtype=np.int64)  # of a 2-3 flip: neighbours of n opposite f[i] (faces with b)
+    ext_b = np.empty(3, dtype=np.int64)  # and of t opposite f[i] (faces with a)
     while top > 0:
         top -= 1
         t = stack[top]
@@ -139,7 +141,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
         for k in range(4):
             if not _violates(V, S, NB, C, R2, t, k):
                 continue
-            n, j, b = _opposite(S, NB, t, k)
+            n = NB[t, k]
+            b = _apex(S, n, t, k)
             a = S[t, k]
             q = 0
             for x in range(4):
@@ -158,8 +161,6 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
                     return FAIL_CAPACITY, n_tets, flips, none
-                ext_a = np.empty(3, dtype=np.int64)  # neighbours of n opposite f[i] (faces with b)
-                ext_b = np.empty(3, dtype=np.int64)  # neighbours of t opposite f[i] (faces with a)
                 for i in range(3):
                     ext_b[i] = _face_nb(S, NB, t, f[i])
                     ext_a[i] = _face_nb(S, NB, n, f[i])

@@ -337,7 +337,8 @@ def facet_rings(S, NB, N, idx, shifts):
     visited = np.zeros((K, 6), dtype=np.bool_)
     fa = np.empty(2 * K, dtype=np.int64)
     fb = np.empty(2 * K, dtype=np.int64)
-    ptr = np.zeros(2 * K + 1, dtype=np.int64)
+    ptr = np.empty(2 * K + 1, dtype=np.int64)
+    ptr[0] = 0
     ring = np.empty(6 * K, dtype=np.int64)
     F = 0
     nr = 0
@@ -363,27 +364,17 @@ def facet_rings(S, NB, N, idx, shifts):
             back = S[t, oth0]
             start = nr
             ok = True
+            uv = u + v
             while True:
-                # record cur and mark its copy of the edge
+                # record cur and mark its copy of the edge; local positions without branches
                 ring[nr] = cur
                 nr += 1
-                lu = -1
-                lv = -1
-                lb = -1
-                for k in range(4):
-                    w = S[cur, k]
-                    if w == u:
-                        lu = k
-                    elif w == v:
-                        lv = k
-                    elif w == back:
-                        lb = k
-                lo_ = min(lu, lv)
-                hi_ = max(lu, lv)
-                visited[cur, _local_edge(lo_, hi_)] = True
-                # forward vertex: the fourth one
-                lf = 6 - lu - lv - lb
-                fwd = S[cur, lf]
+                lu = _position(S, cur, u)
+                lv = _position(S, cur, v)
+                lb = _position(S, cur, back)
+                visited[cur, _local_edge(min(lu, lv), max(lu, lv))] = True
+                # forward vertex: the fourth one (the vertex sums differ by it)
+                fwd = S[cur, 0] + S[cur, 1] + S[cur, 2] + S[cur, 3] - uv - back
                 nxt = NB[cur, lb]
                 if nxt < 0:
                     ok = False
@@ -403,7 +394,13 @@ def facet_rings(S, NB, N, idx, shifts):
             fb[F] = b
             F += 1
             ptr[F] = nr
-    return fa[:F].copy(), fb[:F].copy(), ptr[: F + 1].copy(), ring[:nr].copy(), n_open
+    return fa[:F], fb[:F], ptr[: F + 1], ring[:nr], n_open
+
+
+@njit(cache=True, inline="always")
+def _position(S, t, x):
+    """Local index of vertex ``x`` in tetrahedron ``t`` (which has it), without branches."""
+    return (S[t, 1] == x) * 1 + (S[t, 2] == x) * 2 + (S[t, 3] == x) * 3
 
 
 @njit(cache=True, inline="always")

@@ -100,12 +100,19 @@ def _finish(P, idx, shifts, S, NB, H, U, src, width, method, n_added=0) -> Trian
 
 
 @njit(cache=True)
-def _strip_super(S, NB, n_tets):
-    """Drop the tetrahedra on the super-vertices 0..3 and renumber vertices from 0."""
+def _strip_super(S, NB, n_tets, n):
+    """Keep the tetrahedra with an original vertex (4 .. 4 + n - 1) and none on the
+    super-vertices 0..3, renumbering vertices from 0; neighbours left out become -1.
+
+    Every Voronoi facet of an original cell is the ring around an edge from an original point,
+    and every tetrahedron of that ring has the original as a vertex, so the rings are complete;
+    the tetrahedra between images only (a third of them at N = 512) are not needed."""
     remap = np.full(n_tets, -1, dtype=np.int64)
     m = 0
+    hi = 4 + n
     for t in range(n_tets):
-        if S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4:
+        a, b, c, d = S[t, 0], S[t, 1], S[t, 2], S[t, 3]
+        if a >= 4 and b >= 4 and c >= 4 and d >= 4 and (a < hi or b < hi or c < hi or d < hi):
             remap[t] = m
             m += 1
     S2 = np.empty((m, 4), dtype=np.int64)
@@ -138,6 +145,7 @@ class BWState:
     lo: np.ndarray  # padded region at build time
     hi: np.ndarray
     width: float
+    n_points: int  # the originals: extended points 0 .. n_points - 1 (V rows 4 ..)
     n_added: int = 0
 
 
@@ -188,7 +196,7 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
     if status != BW.OK:
         return None
     st = BWState(V=V, idx=idx, shifts=shifts, S=S, NB=NB, C=C, R2=R2, n_tets=n_tets, last=last,
-                 lo=lo, hi=hi, width=width)
+                 lo=lo, hi=hi, width=width, n_points=n)
     # the first check searches only the spheres that reach beyond the padding; once the left-out
     # images are in, the full check searches every sphere around an original for any point of the
     # periodic set, present or not, so the stars are Delaunay whatever the predicates did
@@ -218,8 +226,9 @@ def build_bowyer_watson(points: np.ndarray, box: np.ndarray) -> BWState | None:
 
 
 def triangulation_of(st: BWState) -> Triangulation:
-    """The Triangulation (super-vertices stripped) of a live Bowyer-Watson state."""
-    S2, NB2 = _strip_super(st.S, st.NB, st.n_tets)
+    """The Triangulation of a live Bowyer-Watson state: its tetrahedra around the originals
+    (see :func:`_strip_super`)."""
+    S2, NB2 = _strip_super(st.S, st.NB, st.n_tets, st.n_points)
     P = st.V[4:].copy()  # the live state moves its points in place: a tessellation keeps its own
     H, U, D, E = K.circumcentres(P, S2)
     src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)

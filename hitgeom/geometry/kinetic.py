@@ -20,6 +20,7 @@ from numba import njit
 
 from . import _flips as FL
 from . import _local as LR
+from ._memory import retain_freed_memory
 from ._triangulate import (Triangulation, build_bowyer_watson, check_state, insert_images, triangulate,
                            triangulation_of)
 from ._validate import as_points, wrap
@@ -94,6 +95,7 @@ class KineticTriangulation:
     """
 
     def __init__(self, box):
+        retain_freed_memory()  # per-step arrays stay paged in (see ._memory)
         self.box = np.asarray(box, float).reshape(3)
         self.state = None
         self.counters = {"steps": 0, "flips": 0, "inserted_images": 0, "full_rebuilds": 0, "qhull_rebuilds": 0,
