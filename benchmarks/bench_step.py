@@ -40,8 +40,9 @@ def main(argv=None):
     if args.freud_threads:
         freud.parallel.set_num_threads(args.freud_threads)
     print(f"freud threads: {args.freud_threads or 'all'}; warm-up {args.warmup} steps; {args.steps} timed steps")
-    print("| N | mode | ms/step | ratio to freud | freud Voronoi (ms) | full rebuilds | local rebuilds | flips per step |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| N | mode | ms/step | ratio to freud | freud Voronoi (ms) | full rebuilds | local rebuilds | flips per step "
+          "| inverted slivers unfolded per step |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         p = SimParams(n=n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
         ri, rd = _generators(p.seed)
@@ -59,7 +60,7 @@ def main(argv=None):
             s, times = s0, []
             if engine is not None:
                 engine.tessellate(s.positions)  # the first build is not a repair
-                engine.counters.update(steps=0, flips=0, full_rebuilds=0, local_rebuilds=0)
+                engine.counters.update(steps=0, flips=0, full_rebuilds=0, local_rebuilds=0, unfolded=0)
             for k in range(args.steps):
                 t0 = time.perf_counter()
                 s, _ = step(s, p, rng, engine)
@@ -76,7 +77,9 @@ def main(argv=None):
             full = f"{c['full_rebuilds']}/{args.steps}" if c else f"{args.steps}/{args.steps}"
             local = f"{c['local_rebuilds']}" if c else "-"
             flips = f"{c['flips'] / args.steps:.0f}" if c else "-"
-            print(f"| {n} | {mode} | {ms:.1f} | {ms / f:.2f} | {f:.1f} | {full} | {local} | {flips} |", flush=True)
+            unfolded = f"{c['unfolded'] / args.steps:.1f}" if c else "-"
+            print(f"| {n} | {mode} | {ms:.1f} | {ms / f:.2f} | {f:.1f} | {full} | {local} | {flips} | {unfolded} |",
+                  flush=True)
         for mode, _, c in rows:
             if c is not None:
                 why = rows_reasons[mode]

@@ -58,7 +58,8 @@ def main(argv=None):
     print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "
           f"force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")
     print(f"full rebuilds {c['full_rebuilds']} (the first build included), local re-triangulations "
-          f"{c['local_rebuilds']}, flips per step {c['flips'] / args.steps:.0f}; why repairs gave up: "
+          f"{c['local_rebuilds']}, flips per step {c['flips'] / args.steps:.0f} (of which inverted slivers "
+          f"unfolded {c['unfolded'] / args.steps:.1f}); why repairs gave up: "
           f"{kt.reasons or 'never'}")
 
 

@@ -17,9 +17,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._bowyer_watson import _circumsphere, _orient
+from ._bowyer_watson import _circumsphere, _flat_scale, _orient
 from ._bowyer_watson import move_tet as _move_tet
 from ._bowyer_watson import relink as _relink
+from ._kernels import _EDGE_A, _EDGE_B
 
 OK = 0
 FAIL_STUCK = 3
@@ -79,6 +80,156 @@ def _push(arr, n, v):
 
 
 @njit(cache=True)
+def _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec):
+    """2-3 flip of face k of t: t and its neighbour n become three tetrahedra around the edge
+    between their apices (slots t, n and a new one, pushed on the stack; flat ones recorded).
+    Returns ``(n_tets, top, rec, n_rec)``; the caller has checked room for one tetrahedron
+    and three stack entries."""
+    n = NB[t, k]
+    a = S[t, k]
+    b = _apex(S, n, t, k)
+    f = np.empty(3, dtype=np.int64)
+    q = 0
+    for x in range(4):
+        if x != k:
+            f[q] = S[t, x]
+            q += 1
+    ext_a = np.empty(3, dtype=np.int64)  # neighbours of n opposite f[i] (faces with b)
+    ext_b = np.empty(3, dtype=np.int64)  # neighbours of t opposite f[i] (faces with a)
+    for i in range(3):
+        ext_b[i] = _face_nb(S, NB, t, f[i])
+        ext_a[i] = _face_nb(S, NB, n, f[i])
+    T0, T1, T2 = t, n, n_tets
+    n_tets += 1
+    ids = (T0, T1, T2)
+    for i in range(3):
+        fi, fj = f[i], f[(i + 1) % 3]
+        # tetra (a, b, fi, fj), fk = f[i + 2]: opposite a -> n's face opposite fk;
+        # opposite b -> t's face opposite fk; opposite fi -> the new tet with
+        # (a, b, fj, fk); opposite fj -> the new tet with (a, b, fk, fi)
+        _set_tet(V, S, NB, ids[i], a, b, fi, fj, ext_a[(i + 2) % 3], ext_b[(i + 2) % 3],
+                 ids[(i + 1) % 3], ids[(i + 2) % 3])
+    for i in range(3):
+        _relink(NB, ext_b[(i + 2) % 3], t, ids[i])
+        _relink(NB, ext_a[(i + 2) % 3], n, ids[i])
+    for i in range(3):
+        if not _circumsphere(V, S, C, R2, ids[i]):
+            rec, n_rec = _push(rec, n_rec, ids[i])  # flat: left alone, reported
+        stack[top] = ids[i]
+        top += 1
+    return n_tets, top, rec, n_rec
+
+
+@njit(cache=True)
+def _flip32(V, S, NB, C, R2, n_tets, t, n, m, a, b, p0, p1, r, stack, top, rec, n_rec):
+    """3-2 flip of the edge p0-p1 of degree three: t = (a, p0, p1, r), n = (b, p0, p1, r) and
+    m = (a, b, p0, p1) become (a, b, r, p0) and (a, b, r, p1) in the slots of t and n; m's
+    slot is filled with the last tetrahedron (renamed on the stack and in ``rec``).
+    Returns ``(n_tets, top, rec, n_rec)``; the caller has checked room for two stack entries."""
+    t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
+    t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)
+    n_p0 = _face_nb(S, NB, n, p1)
+    n_p1 = _face_nb(S, NB, n, p0)
+    m_p0 = _face_nb(S, NB, m, p1)  # m's face (a, b, p0)
+    m_p1 = _face_nb(S, NB, m, p0)
+    A, B = t, n
+    # A = (a, b, r, p0): opposite a -> n_p0, opposite b -> t_p0, opposite r -> m_p0, opposite p0 -> B
+    _set_tet(V, S, NB, A, a, b, r, p0, n_p0, t_p0, m_p0, B)
+    _set_tet(V, S, NB, B, a, b, r, p1, n_p1, t_p1, m_p1, A)
+    _relink(NB, t_p0, t, A)
+    _relink(NB, n_p0, n, A)
+    _relink(NB, m_p0, m, A)
+    _relink(NB, t_p1, t, B)
+    _relink(NB, n_p1, n, B)
+    _relink(NB, m_p1, m, B)
+    okA = _circumsphere(V, S, C, R2, A)
+    okB = _circumsphere(V, S, C, R2, B)
+    # m's slot is free: fill it with the last tetrahedron
+    last = n_tets - 1
+    if m != last:
+        _move_tet(S, NB, C, R2, last, m)
+        for y in range(top):
+            if stack[y] == last:
+                stack[y] = m
+        for y in range(n_rec):
+            if rec[y] == last:
+                rec[y] = m
+    n_tets -= 1
+    A2 = m if A == last else A
+    B2 = m if B == last else B
+    if not okA:
+        rec, n_rec = _push(rec, n_rec, A2)  # flat: left alone, reported
+    if not okB:
+        rec, n_rec = _push(rec, n_rec, B2)
+    stack[top] = A2
+    stack[top + 1] = B2
+    top += 2
+    return n_tets, top, rec, n_rec
+
+
+@njit(cache=True, inline="always")
+def _positive_with(V, S, t, x, w):
+    """Whether t with its vertex at position x replaced by w is a positive, non-flat
+    tetrahedron (in t's vertex order, which the triangulation's orientation fixes)."""
+    v0 = w if x == 0 else S[t, 0]
+    v1 = w if x == 1 else S[t, 1]
+    v2 = w if x == 2 else S[t, 2]
+    v3 = w if x == 3 else S[t, 3]
+    return _orient(V, v0, v1, v2, v3) > _flat_scale(V, v0, v1, v2, v3)
+
+
+@njit(cache=True)
+def _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec):
+    """Flip away the inverted tetrahedron t (a sliver the move turned inside out) by the
+    first 2-3 flip of one of its faces, or 3-2 flip of one of its edges of degree three,
+    whose new tetrahedra are all positive in the orientation the triangulation gives them (t's
+    vertex order, with the vertex that leaves replaced by the one that comes). Their union is
+    that of the old ones (signed volumes add up, t's negative), so the result is a valid
+    triangulation there, which the flip repair then makes Delaunay. Returns
+    ``(done, n_tets, top, rec, n_rec)``; the caller has checked room for one tetrahedron and
+    three stack entries."""
+    for k in range(4):
+        n = NB[t, k]
+        if n < 0:
+            continue
+        b = _apex(S, n, t, k)
+        ok = True
+        for x in range(4):
+            if x != k and not _positive_with(V, S, t, x, b):
+                ok = False
+                break
+        if ok:
+            n_tets, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec)
+            return True, n_tets, top, rec, n_rec
+    for e in range(6):
+        # edge (p, q) of t; r, s its other vertices; the faces (p, q, s) and (p, q, r) of t
+        # lead to n_r and n_s, which must share the face (p, q, x)
+        ip, iq = _EDGE_A[e], _EDGE_B[e]
+        ir = 0
+        while ir == ip or ir == iq:
+            ir += 1
+        is_ = 6 - ip - iq - ir
+        p, q, r, s_ = S[t, ip], S[t, iq], S[t, ir], S[t, is_]
+        n_r = NB[t, ir]
+        n_s = NB[t, is_]
+        if n_r < 0 or n_s < 0 or n_r == n_s:
+            continue
+        x = _apex(S, n_r, t, ir)
+        if _face_nb(S, NB, n_r, s_) != n_s:
+            continue
+        if not (S[n_s, 0] == x or S[n_s, 1] == x or S[n_s, 2] == x or S[n_s, 3] == x):
+            continue
+        if not (_positive_with(V, S, t, iq, x) and _positive_with(V, S, t, ip, x)):
+            continue
+        # as in the Delaunay 3-2 flip: around the edge p-q, n_s = (r, p, q, x), n_r = (s, p, q, x),
+        # t = (r, s, p, q); the new triangle is (r, s, x)
+        n_tets, top, rec, n_rec = _flip32(V, S, NB, C, R2, n_tets, n_s, n_r, t, r, s_, p, q, x, stack, top, rec,
+                                          n_rec)
+        return True, n_tets, top, rec, n_rec
+    return False, n_tets, top, rec, n_rec
+
+
+@njit(cache=True)
 def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     """Make the triangulation of the moved points ``V`` Delaunay again around the real points.
 
@@ -86,13 +237,17 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     re-triangulated, whose circumspheres are stored); empty means every tetrahedron: all
     circumspheres are recomputed first.
 
-    Inverted or flat tetrahedra (found by the first pass, or left flat by a flip) are left as
-    they are, with all their faces, and a face whose flip would be degenerate is passed over,
+    Inverted or flat tetrahedra that remain (found by the first pass, or left flat by a flip)
+    are left as they are, with all their faces, and a face whose flip would be degenerate is passed over,
     while everything else is flipped Delaunay; then they are reported. No early return drops
     a pending face: a repair that goes on from a local re-triangulation (``start``) need only
     look at the new tetrahedra.
 
-    Returns ``(status, n_tets, n_flips, damaged)``. On a non-OK status ``damaged`` lists the
+    Tetrahedra that the move turned inside out are first flipped away where one flip makes
+    everything around them positive again (:func:`_unfold`); those flips count in ``n_flips``
+    and in ``n_unfolded``.
+
+    Returns ``(status, n_tets, n_flips, n_unfolded, damaged)``. On a non-OK status ``damaged`` lists the
     tetrahedra where the repair gave up (inverted or flat ones, a degenerate flip, or faces no
     flip removes), for a local re-triangulation; the arrays are still a triangulation
     (combinatorially), or must be rebuilt when ``damaged`` is empty.
@@ -130,9 +285,21 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 stack[top] = t
                 top += 1
     flips = 0
+    unfolded = 0
+    # tetrahedra the move turned inside out: flipped away where a flip makes everything around
+    # them positive again (most of them: slivers), before the Delaunay flips, which could
+    # otherwise fold a twin onto them; the rest stay recorded for a local re-triangulation
+    for y in range(n_rec):
+        t = rec[y]
+        if t >= n_tets or R2[t] >= 0.0 or _orient(V, S[t, 0], S[t, 1], S[t, 2], S[t, 3]) > 0.0:
+            continue
+        if n_tets + 1 > cap or top + 3 > stack.shape[0]:
+            return FAIL_CAPACITY, n_tets, flips, unfolded, none
+        done, n_tets, top, rec, n_rec = _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec)
+        if done:
+            flips += 1
+            unfolded += 1
     f = np.empty(3, dtype=np.int64)
-    ext_a = np.empty(3, dtype=np.int64)  # of a 2-3 flip: neighbours of n opposite f[i] (faces with b)
-    ext_b = np.empty(3, dtype=np.int64)  # and of t opposite f[i] (faces with a)
     while top > 0:
         top -= 1
         t = stack[top]
@@ -160,28 +327,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             if (o0 > 0) == (o1 > 0) == (o2 > 0):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
-                    return FAIL_CAPACITY, n_tets, flips, none
-                for i in range(3):
-                    ext_b[i] = _face_nb(S, NB, t, f[i])
-                    ext_a[i] = _face_nb(S, NB, n, f[i])
-                T0, T1, T2 = t, n, n_tets
-                n_tets += 1
-                ids = (T0, T1, T2)
-                for i in range(3):
-                    fi, fj = f[i], f[(i + 1) % 3]
-                    # tetra (a, b, fi, fj), fk = f[i + 2]: opposite a -> n's face opposite fk;
-                    # opposite b -> t's face opposite fk; opposite fi -> the new tet with
-                    # (a, b, fj, fk); opposite fj -> the new tet with (a, b, fk, fi)
-                    _set_tet(V, S, NB, ids[i], a, b, fi, fj, ext_a[(i + 2) % 3], ext_b[(i + 2) % 3],
-                             ids[(i + 1) % 3], ids[(i + 2) % 3])
-                for i in range(3):
-                    _relink(NB, ext_b[(i + 2) % 3], t, ids[i])
-                    _relink(NB, ext_a[(i + 2) % 3], n, ids[i])
-                for i in range(3):
-                    if not _circumsphere(V, S, C, R2, ids[i]):
-                        rec, n_rec = _push(rec, n_rec, ids[i])  # flat: left alone, reported
-                    stack[top] = ids[i]
-                    top += 1
+                    return FAIL_CAPACITY, n_tets, flips, unfolded, none
+                n_tets, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec)
                 flips += 1
                 break
             # which edge does a-b pass beside? the orientation with the odd sign
@@ -203,50 +350,14 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 rec, n_rec = _push(rec, n_rec, t)
                 continue  # edge p0-p1 has degree > 3, or the third tet is damaged: not now
             if top + 2 > stack.shape[0]:
-                return FAIL_CAPACITY, n_tets, flips, none
+                return FAIL_CAPACITY, n_tets, flips, unfolded, none
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
-            t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
-            t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)
-            n_p0 = _face_nb(S, NB, n, p1)
-            n_p1 = _face_nb(S, NB, n, p0)
-            m_p0 = _face_nb(S, NB, m, p1)  # m's face (a, b, p0)
-            m_p1 = _face_nb(S, NB, m, p0)
-            A, B = t, n
-            # A = (a, b, r, p0): opposite a -> n_p0, opposite b -> t_p0, opposite r -> m_p0, opposite p0 -> B
-            _set_tet(V, S, NB, A, a, b, r, p0, n_p0, t_p0, m_p0, B)
-            _set_tet(V, S, NB, B, a, b, r, p1, n_p1, t_p1, m_p1, A)
-            _relink(NB, t_p0, t, A)
-            _relink(NB, n_p0, n, A)
-            _relink(NB, m_p0, m, A)
-            _relink(NB, t_p1, t, B)
-            _relink(NB, n_p1, n, B)
-            _relink(NB, m_p1, m, B)
-            okA = _circumsphere(V, S, C, R2, A)
-            okB = _circumsphere(V, S, C, R2, B)
-            # m's slot is free: fill it with the last tetrahedron
-            last = n_tets - 1
-            if m != last:
-                _move_tet(S, NB, C, R2, last, m)
-                for y in range(top):
-                    if stack[y] == last:
-                        stack[y] = m
-                for y in range(n_rec):
-                    if rec[y] == last:
-                        rec[y] = m
-            n_tets -= 1
-            A2 = m if A == last else A
-            B2 = m if B == last else B
-            if not okA:
-                rec, n_rec = _push(rec, n_rec, A2)  # flat: left alone, reported
-            if not okB:
-                rec, n_rec = _push(rec, n_rec, B2)
-            stack[top] = A2
-            stack[top + 1] = B2
-            top += 2
+            n_tets, top, rec, n_rec = _flip32(V, S, NB, C, R2, n_tets, t, n, m, a, b, p0, p1, r, stack, top, rec,
+                                              n_rec)
             flips += 1
             break
         if flips > max_flips:
-            return FAIL_STUCK, n_tets, flips, none
+            return FAIL_STUCK, n_tets, flips, unfolded, none
     # nothing may be left violated (only faces passed over as unflippable can be), and no
     # tetrahedron inverted or flat
     out = np.empty(2 * n_rec + 8, dtype=np.int64)
@@ -263,5 +374,5 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 out, n_out = _push(out, n_out, t)
                 out, n_out = _push(out, n_out, NB[t, k])
     if n_out:
-        return FAIL_STUCK, n_tets, flips, out[:n_out].copy()
-    return OK, n_tets, flips, none
+        return FAIL_STUCK, n_tets, flips, unfolded, out[:n_out].copy()
+    return OK, n_tets, flips, unfolded, none

@@ -443,9 +443,11 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
         A0 = 0.0
         A1 = 0.0
         A2 = 0.0
+        g = src[ring[s0]]
         for k in range(L):
-            h = src[ring[s0 + k]]
-            g = src[ring[s0 + (k + 1) % L]]
+            # consecutive ring vertices h, g (no modulo: an integer division per vertex)
+            h = g
+            g = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
             x0, x1, x2 = _cross(H[h, 0] - m0, H[h, 1] - m1, H[h, 2] - m2,
                                 H[g, 0] - m0, H[g, 1] - m1, H[g, 2] - m2)
             A0 += x0
@@ -474,9 +476,10 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
             c0 = 0.0
             c1 = 0.0
             c2 = 0.0
+            g = src[ring[s0]]
             for k in range(L):
-                h = src[ring[s0 + k]]
-                g = src[ring[s0 + (k + 1) % L]]
+                h = g
+                g = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
                 x0, x1, x2 = _cross(H[h, 0] - m0, H[h, 1] - m1, H[h, 2] - m2,
                                     H[g, 0] - m0, H[g, 1] - m1, H[g, 2] - m2)
                 w = x0 * n0 + x1 * n1 + x2 * n2
@@ -760,14 +763,17 @@ def weighted_gradient(P, H, U, S, src, idx, fa, fb, ptr, ring, avec, area, cen, 
         n2 = 0.5 * c * avec[f, 2] / a
         s0 = ptr[f]
         L = ptr[f + 1] - s0
+        hp = src[ring[s0 + L - 1]]
+        T = src[ring[s0]]
         for k in range(L):
-            T = src[ring[s0 + k]]
-            hn = src[ring[s0 + (k + 1) % L]]
-            hp = src[ring[s0 + (k - 1 + L) % L]]
+            # the ring vertex T between hp and hn (rolled along: no modulo)
+            hn = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
             g0, g1, g2 = _cross(H[hn, 0] - H[hp, 0], H[hn, 1] - H[hp, 1], H[hn, 2] - H[hp, 2], n0, n1, n2)
             gh[T, 0] += g0
             gh[T, 1] += g1
             gh[T, 2] += g2
+            hp = T
+            T = hn
     # dh/dp_k = U_k (p_k - h)^T (k = 1..3), dh/dp_0 = I - sum_k dh/dp_k; images fold onto originals
     for T in range(H.shape[0]):
         g0 = gh[T, 0]

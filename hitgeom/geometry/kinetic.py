@@ -2,8 +2,9 @@
 
 :class:`KineticTriangulation` holds the live Bowyer-Watson state of the extended (imaged) point
 set. For new positions it moves every image with its original, repairs the triangulation with
-bistellar flips (:mod:`._flips`), re-triangulates the regions that flips cannot mend (an
-inverted sliver, a stuck face: :mod:`._local`) and inserts images that have become Delaunay
+bistellar flips (:mod:`._flips`: first the flips that turn inverted slivers right again, then
+the Delaunay flips), re-triangulates the regions that flips cannot mend (an inverted
+tetrahedron no single flip mends, a stuck face: :mod:`._local`) and inserts images that have become Delaunay
 neighbours. After the repair every face — those on the super-vertices included — is locally
 Delaunay and every tetrahedron positively oriented, so the triangulation of the extended set is
 its Delaunay triangulation (the Delaunay lemma); what is left to verify is that no periodic image
@@ -72,7 +73,9 @@ class KineticTriangulation:
     ----------
     counters : dict
         ``steps``, ``flips`` (total), ``inserted_images``, ``full_rebuilds`` (the first build
-        included), ``qhull_rebuilds``, ``local_rebuilds`` (damaged regions re-triangulated).
+        included), ``qhull_rebuilds``, ``local_rebuilds`` (damaged regions re-triangulated),
+        ``unfolded`` (tetrahedra the move turned inside out that one flip mended, counted in
+        ``flips`` too).
     reasons : dict
         Why repairs gave up: ``drift``, ``local:k`` (a local re-triangulation failed with
         status k of :mod:`._local`), ``flips:3`` / ``flips:4`` (stuck or out of capacity
@@ -99,7 +102,7 @@ class KineticTriangulation:
         self.box = np.asarray(box, float).reshape(3)
         self.state = None
         self.counters = {"steps": 0, "flips": 0, "inserted_images": 0, "full_rebuilds": 0, "qhull_rebuilds": 0,
-                         "local_rebuilds": 0}
+                         "local_rebuilds": 0, "unfolded": 0}
         self.reasons = {}
         self.last_flips = 0
         self._streak = 0
@@ -169,10 +172,11 @@ class KineticTriangulation:
         start = np.empty(0, dtype=np.int64)
         max_flips = 20 * len(self.X) + 1000
         for _ in range(MAX_LOCAL):
-            status, st.n_tets, flips, damaged = FL.repair(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, max_flips,
-                                                          start)
+            status, st.n_tets, flips, unfolded, damaged = FL.repair(st.V, st.S, st.NB, st.C, st.R2, st.n_tets,
+                                                                    max_flips, start)
             self.last_flips += flips
             self.counters["flips"] += flips
+            self.counters["unfolded"] += unfolded
             if status == FL.OK:
                 return FL.OK
             if len(damaged) == 0:

@@ -80,9 +80,9 @@ def test_long_runs_match_fresh_builds_every_step(s0, sigma):
 def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
     """The steady state of a bilayer at sigma = 1 (1500 steps in: a registered interface whose
     images make flat slivers on the hull of the image shell, which turn inside out step after
-    step) is carried by flips and local re-triangulations that include tetrahedra on the
-    super-vertices: 300 steps, each compared with a fresh build, with full rebuilds only where
-    the points drifted beyond the image padding."""
+    step) is carried by unfolding flips, Delaunay flips and local re-triangulations that include
+    tetrahedra on the super-vertices: 300 steps, each compared with a fresh build, with full
+    rebuilds only where the points drifted beyond the image padding."""
     p = SimParams(n=216, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
     ri, rd = _generators(p.seed)
     pts, types, box = initial_state(p, ri)
@@ -95,7 +95,10 @@ def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
         _compare(kt, s.positions, box, types, ftol=5e-11)
         s, _ = step(s, p, rd, kt)
     c = kt.counters
-    assert c["local_rebuilds"] >= 150  # measured 299 in 300 steps: slivers on nearly every step
+    # measured: 5441 inverted slivers unfolded by one flip in 300 steps, 102 local
+    # re-triangulations for the rest (299 before slivers were unfolded): both paths are taken
+    assert c["unfolded"] >= 3000
+    assert c["local_rebuilds"] >= 30
     assert set(kt.reasons) <= {"drift"}, kt.reasons
     assert c["full_rebuilds"] <= 1 + 0.02 * c["steps"]
 
@@ -116,10 +119,33 @@ def test_local_retriangulation_mends_what_flips_cannot():
         _compare(kt, np.mod(q, box), box, types)
         local += kt.counters["local_rebuilds"]
         full += kt.counters["full_rebuilds"] - 1
-    assert local >= 8  # measured 10 of 20 moves (the others are mended by flips alone)
+    # measured 5 of 20 moves (10 before inverted slivers were unfolded by single flips; the
+    # others are mended by flips alone)
+    assert local >= 3
     # measured 1: a region that reaches the outer faces of the super-tetrahedron; the result is
     # exact either way (compared above)
     assert full <= 2
+
+
+def test_inverted_tetrahedra_are_unfolded_by_single_flips():
+    """A point moved by a quarter spacing turns tetrahedra inside out; most of them are mended
+    by one 2-3 or 3-2 flip whose new tetrahedra are all positive (no local re-triangulation),
+    and the result is that of a fresh build."""
+    points, box = data.random_points(200, seed=2)
+    rng = np.random.default_rng(1)
+    types = np.arange(200) % 2
+    unfolded = local = 0
+    for _ in range(20):
+        kt = KineticTriangulation(box)
+        kt.tessellate(points)
+        q = points.copy()
+        d = rng.normal(size=3)
+        q[rng.integers(200)] += 0.25 * d / np.linalg.norm(d)
+        _compare(kt, np.mod(q, box), box, types)
+        unfolded += kt.counters["unfolded"]
+        local += kt.counters["local_rebuilds"]
+    assert unfolded >= 20  # measured 33 in 20 moves, against 5 local re-triangulations
+    assert unfolded > 3 * local
 
 
 def test_from_a_lattice_and_with_large_moves():
