@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from ._bowyer_watson import _circumsphere, _flat_scale, _orient
-from ._bowyer_watson import move_tet as _move_tet
+from ._bowyer_watson import fill_holes as _fill_holes
 from ._bowyer_watson import relink as _relink
 from ._kernels import _EDGE_A, _EDGE_B
 
@@ -80,11 +80,11 @@ def _push(arr, n, v):
 
 
 @njit(cache=True)
-def _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec):
+def _flip23(V, S, NB, C, R2, n_tets, free, n_free, t, k, stack, top, rec, n_rec):
     """2-3 flip of face k of t: t and its neighbour n become three tetrahedra around the edge
-    between their apices (slots t, n and a new one, pushed on the stack; flat ones recorded).
-    Returns ``(n_tets, top, rec, n_rec)``; the caller has checked room for one tetrahedron
-    and three stack entries."""
+    between their apices (slots t, n and a free one, else a new one; pushed on the stack, flat
+    ones recorded). Returns ``(n_tets, n_free, top, rec, n_rec)``; the caller has checked room
+    for one tetrahedron and three stack entries."""
     n = NB[t, k]
     a = S[t, k]
     b = _apex(S, n, t, k)
@@ -99,9 +99,13 @@ def _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec):
     for i in range(3):
         ext_b[i] = _face_nb(S, NB, t, f[i])
         ext_a[i] = _face_nb(S, NB, n, f[i])
-    T0, T1, T2 = t, n, n_tets
-    n_tets += 1
-    ids = (T0, T1, T2)
+    if n_free > 0:
+        n_free -= 1
+        T2 = free[n_free]
+    else:
+        T2 = n_tets
+        n_tets += 1
+    ids = (t, n, T2)
     for i in range(3):
         fi, fj = f[i], f[(i + 1) % 3]
         # tetra (a, b, fi, fj), fk = f[i + 2]: opposite a -> n's face opposite fk;
@@ -117,15 +121,17 @@ def _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec):
             rec, n_rec = _push(rec, n_rec, ids[i])  # flat: left alone, reported
         stack[top] = ids[i]
         top += 1
-    return n_tets, top, rec, n_rec
+    return n_tets, n_free, top, rec, n_rec
 
 
 @njit(cache=True)
-def _flip32(V, S, NB, C, R2, n_tets, t, n, m, a, b, p0, p1, r, stack, top, rec, n_rec):
+def _flip32(V, S, NB, C, R2, free, n_free, t, n, m, a, b, p0, p1, r, stack, top, rec, n_rec):
     """3-2 flip of the edge p0-p1 of degree three: t = (a, p0, p1, r), n = (b, p0, p1, r) and
     m = (a, b, p0, p1) become (a, b, r, p0) and (a, b, r, p1) in the slots of t and n; m's
-    slot is filled with the last tetrahedron (renamed on the stack and in ``rec``).
-    Returns ``(n_tets, top, rec, n_rec)``; the caller has checked room for two stack entries."""
+    slot is marked dead (``S[m, 0] = -1``) and joins the free slots, which the next 2-3 flips
+    take and :func:`_compact` fills at the end (moving the last tetrahedron in at once would
+    mean renaming it on the whole stack). Returns ``(n_free, top, rec, n_rec)``; the caller
+    has checked room for two stack entries."""
     t_p0 = _face_nb(S, NB, t, p1)  # t's face (a, p0, r)
     t_p1 = _face_nb(S, NB, t, p0)  # t's face (a, p1, r)
     n_p0 = _face_nb(S, NB, n, p1)
@@ -144,27 +150,32 @@ def _flip32(V, S, NB, C, R2, n_tets, t, n, m, a, b, p0, p1, r, stack, top, rec, 
     _relink(NB, m_p1, m, B)
     okA = _circumsphere(V, S, C, R2, A)
     okB = _circumsphere(V, S, C, R2, B)
-    # m's slot is free: fill it with the last tetrahedron
-    last = n_tets - 1
-    if m != last:
-        _move_tet(S, NB, C, R2, last, m)
-        for y in range(top):
-            if stack[y] == last:
-                stack[y] = m
-        for y in range(n_rec):
-            if rec[y] == last:
-                rec[y] = m
-    n_tets -= 1
-    A2 = m if A == last else A
-    B2 = m if B == last else B
+    S[m, 0] = -1
+    R2[m] = -1.0
+    free[n_free] = m
+    n_free += 1
     if not okA:
-        rec, n_rec = _push(rec, n_rec, A2)  # flat: left alone, reported
+        rec, n_rec = _push(rec, n_rec, A)  # flat: left alone, reported
     if not okB:
-        rec, n_rec = _push(rec, n_rec, B2)
-    stack[top] = A2
-    stack[top + 1] = B2
+        rec, n_rec = _push(rec, n_rec, B)
+    stack[top] = A
+    stack[top + 1] = B
     top += 2
-    return n_tets, top, rec, n_rec
+    return n_free, top, rec, n_rec
+
+
+@njit(cache=True)
+def _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec):
+    """Fill the dead slots ``free[:n_free]`` with the last live tetrahedra (renamed in
+    ``rec``), so that slots 0 .. n_tets-1 are alive again. Returns the new ``n_tets``."""
+    if n_free == 0:
+        return n_tets
+    n_tets, src, dst = _fill_holes(S, NB, C, R2, n_tets, free[:n_free])
+    for i in range(src.shape[0]):
+        for y in range(n_rec):
+            if rec[y] == src[i]:
+                rec[y] = dst[i]
+    return n_tets
 
 
 @njit(cache=True, inline="always")
@@ -179,14 +190,14 @@ def _positive_with(V, S, t, x, w):
 
 
 @njit(cache=True)
-def _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec):
+def _unfold(V, S, NB, C, R2, n_tets, free, n_free, t, stack, top, rec, n_rec):
     """Flip away the inverted tetrahedron t (a sliver the move turned inside out) by the
     first 2-3 flip of one of its faces, or 3-2 flip of one of its edges of degree three,
     whose new tetrahedra are all positive in the orientation the triangulation gives them (t's
     vertex order, with the vertex that leaves replaced by the one that comes). Their union is
     that of the old ones (signed volumes add up, t's negative), so the result is a valid
     triangulation there, which the flip repair then makes Delaunay. Returns
-    ``(done, n_tets, top, rec, n_rec)``; the caller has checked room for one tetrahedron and
+    ``(done, n_tets, n_free, top, rec, n_rec)``; the caller has checked room for one tetrahedron and
     three stack entries."""
     for k in range(4):
         n = NB[t, k]
@@ -199,8 +210,9 @@ def _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec):
                 ok = False
                 break
         if ok:
-            n_tets, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec)
-            return True, n_tets, top, rec, n_rec
+            n_tets, n_free, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, free, n_free, t, k, stack, top,
+                                                      rec, n_rec)
+            return True, n_tets, n_free, top, rec, n_rec
     for e in range(6):
         # edge (p, q) of t; r, s its other vertices; the faces (p, q, s) and (p, q, r) of t
         # lead to n_r and n_s, which must share the face (p, q, x)
@@ -223,10 +235,10 @@ def _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec):
             continue
         # as in the Delaunay 3-2 flip: around the edge p-q, n_s = (r, p, q, x), n_r = (s, p, q, x),
         # t = (r, s, p, q); the new triangle is (r, s, x)
-        n_tets, top, rec, n_rec = _flip32(V, S, NB, C, R2, n_tets, n_s, n_r, t, r, s_, p, q, x, stack, top, rec,
-                                          n_rec)
-        return True, n_tets, top, rec, n_rec
-    return False, n_tets, top, rec, n_rec
+        n_free, top, rec, n_rec = _flip32(V, S, NB, C, R2, free, n_free, n_s, n_r, t, r, s_, p, q, x, stack, top,
+                                          rec, n_rec)
+        return True, n_tets, n_free, top, rec, n_rec
+    return False, n_tets, n_free, top, rec, n_rec
 
 
 @njit(cache=True)
@@ -286,16 +298,21 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 top += 1
     flips = 0
     unfolded = 0
+    # dead slots (3-2 flips), taken by 2-3 flips and filled at the end: at most one per flip,
+    # of which there are at most max_flips + 1 plus one per tetrahedron recorded so far
+    free = np.empty(max_flips + n_rec + 8, dtype=np.int64)
+    n_free = 0
     # tetrahedra the move turned inside out: flipped away where a flip makes everything around
     # them positive again (most of them: slivers), before the Delaunay flips, which could
     # otherwise fold a twin onto them; the rest stay recorded for a local re-triangulation
     for y in range(n_rec):
         t = rec[y]
-        if t >= n_tets or R2[t] >= 0.0 or _orient(V, S[t, 0], S[t, 1], S[t, 2], S[t, 3]) > 0.0:
+        if t >= n_tets or S[t, 0] < 0 or R2[t] >= 0.0 or _orient(V, S[t, 0], S[t, 1], S[t, 2], S[t, 3]) > 0.0:
             continue
         if n_tets + 1 > cap or top + 3 > stack.shape[0]:
-            return FAIL_CAPACITY, n_tets, flips, unfolded, none
-        done, n_tets, top, rec, n_rec = _unfold(V, S, NB, C, R2, n_tets, t, stack, top, rec, n_rec)
+            return FAIL_CAPACITY, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
+        done, n_tets, n_free, top, rec, n_rec = _unfold(V, S, NB, C, R2, n_tets, free, n_free, t, stack, top, rec,
+                                                        n_rec)
         if done:
             flips += 1
             unfolded += 1
@@ -303,8 +320,8 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
     while top > 0:
         top -= 1
         t = stack[top]
-        if t >= n_tets:
-            continue
+        if t >= n_tets or S[t, 0] < 0:
+            continue  # a dead slot
         for k in range(4):
             if not _violates(V, S, NB, C, R2, t, k):
                 continue
@@ -327,8 +344,9 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             if (o0 > 0) == (o1 > 0) == (o2 > 0):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
-                    return FAIL_CAPACITY, n_tets, flips, unfolded, none
-                n_tets, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, t, k, stack, top, rec, n_rec)
+                    return FAIL_CAPACITY, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
+                n_tets, n_free, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, free, n_free, t, k, stack, top, rec,
+                                                          n_rec)
                 flips += 1
                 break
             # which edge does a-b pass beside? the orientation with the odd sign
@@ -350,14 +368,15 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 rec, n_rec = _push(rec, n_rec, t)
                 continue  # edge p0-p1 has degree > 3, or the third tet is damaged: not now
             if top + 2 > stack.shape[0]:
-                return FAIL_CAPACITY, n_tets, flips, unfolded, none
+                return FAIL_CAPACITY, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)
-            n_tets, top, rec, n_rec = _flip32(V, S, NB, C, R2, n_tets, t, n, m, a, b, p0, p1, r, stack, top, rec,
-                                              n_rec)
+            n_free, top, rec, n_rec = _flip32(V, S, NB, C, R2, free, n_free, t, n, m, a, b, p0, p1, r, stack, top,
+                                              rec, n_rec)
             flips += 1
             break
         if flips > max_flips:
-            return FAIL_STUCK, n_tets, flips, unfolded, none
+            return FAIL_STUCK, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
+    n_tets = _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec)
     # nothing may be left violated (only faces passed over as unflippable can be), and no
     # tetrahedron inverted or flat
     out = np.empty(2 * n_rec + 8, dtype=np.int64)

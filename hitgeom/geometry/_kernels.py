@@ -535,14 +535,15 @@ def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol
         mm0 = 0.0
         mm1 = 0.0
         mm2 = 0.0
-        for k in range(L):
-            h = src[ring[s0 + k]]
-            mm0 += H[h, 0]
-            mm1 += H[h, 1]
-            mm2 += H[h, 2]
-        mm0 /= L
-        mm1 /= L
-        mm2 /= L
+        if with_moments:  # the ring's mean, for the second moments only
+            for k in range(L):
+                h = src[ring[s0 + k]]
+                mm0 += H[h, 0]
+                mm1 += H[h, 1]
+                mm2 += H[h, 2]
+            mm0 /= L
+            mm1 /= L
+            mm2 /= L
         for side in range(2):
             if side == 0:
                 apex = fa[f]
