@@ -170,8 +170,10 @@ def insert_images(st: BWState, points, box, rows) -> bool:
     st.shifts = np.ascontiguousarray(np.concatenate([st.shifts, new_arr[:, 1:]]))
     if st.n_tets + 8 * len(new_arr) + 64 > st.S.shape[0]:
         return False
+    # the walk starts where the last insertion ended, unless flips have since freed that slot
+    start = st.last if st.last < st.n_tets else 0
     status, st.n_tets, st.last = BW.insert(st.V, np.arange(first_new, len(st.V)), st.S, st.NB, st.C, st.R2,
-                                           st.n_tets, st.last)
+                                           st.n_tets, start)
     st.n_added += len(new_arr)
     return status == BW.OK
 

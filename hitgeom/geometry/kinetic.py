@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _bowyer_watson as BW
 from . import _flips as FL
 from . import _local as LR
 from ._memory import retain_freed_memory
@@ -32,6 +33,9 @@ from .tessellation import Tessellation
 #: grows with the drift (N = 512 bilayer: 0.35 ms per step at 0.1 spacing, 0.8 ms at 0.6); a
 #: rebuild (~5 ms there) every few hundred steps is cheaper.
 DRIFT_LIMIT = 0.3
+#: repairs between two renumberings of the tetrahedra along a Morton curve (a renumbering
+#: costs about what 1.5 steps of facet rings cost at N = 512: 0.29 ms)
+REORDER_EVERY = 25
 #: damaged regions re-triangulated per step at most (each followed by more flips)
 MAX_LOCAL = 16
 #: after k repairs in a row failed, the next 2^(k-1) - 1 steps (at most this many) rebuild
@@ -60,6 +64,35 @@ def _place_images(V, X, idx, shifts, box):
     for m in range(idx.shape[0]):
         for d in range(3):
             V[4 + m, d] = X[idx[m], d] + shifts[m, d] * box[d]
+
+
+@njit(cache=True)
+def _presence(X, box, idx, shifts):
+    """The followed positions wrapped into the box (``xw``, with ``w`` boxes taken off) and which
+    of their periodic images the extended set holds: ``table[i, code(s)]`` for the image of
+    original i at shift s relative to ``xw`` (codes in a cube of 2 layers + 1 shifts a side)."""
+    n = X.shape[0]
+    xw = np.empty((n, 3))
+    w = np.empty((n, 3), dtype=np.int64)
+    for i in range(n):
+        for d in range(3):
+            c = np.floor(X[i, d] / box[d])
+            w[i, d] = int(c)
+            xw[i, d] = X[i, d] - c * box[d]
+    layers = 0
+    for m in range(idx.shape[0]):
+        for d in range(3):
+            layers = max(layers, abs(shifts[m, d] + w[idx[m], d]))
+    layers += 1
+    width = 2 * layers + 1
+    table = np.zeros((n, width**3), dtype=np.bool_)
+    for m in range(idx.shape[0]):
+        i = idx[m]
+        s0 = shifts[m, 0] + w[i, 0] + layers
+        s1 = shifts[m, 1] + w[i, 1] + layers
+        s2 = shifts[m, 2] + w[i, 2] + layers
+        table[i, (s0 * width + s1) * width + s2] = True
+    return xw, w, table, layers
 
 
 class KineticTriangulation:
@@ -109,6 +142,7 @@ class KineticTriangulation:
         self._skip = 0
         self._work = None
         self._stamp = 0
+        self._since_order = 0
 
     def reset(self) -> None:
         """Forget the kept triangulation (and the back-off): the next call rebuilds it from
@@ -119,6 +153,7 @@ class KineticTriangulation:
 
     def _rebuild(self, points) -> Triangulation:
         self.counters["full_rebuilds"] += 1
+        self._since_order = 0  # a build leaves its tetrahedra in Morton order
         self.X = np.array(points, float)
         self.X0 = self.X.copy()
         self.state = build_bowyer_watson(self.X, self.box)
@@ -127,16 +162,6 @@ class KineticTriangulation:
             self.counters["qhull_rebuilds"] += 1
             return triangulate(self.X, self.box, "qhull")
         return triangulation_of(self.state)
-
-    def _table(self, w):
-        st = self.state
-        s = st.shifts + w[st.idx]
-        layers = int(np.abs(s).max()) + 1
-        width = 2 * layers + 1
-        table = np.zeros((len(self.X), width**3), dtype=np.bool_)
-        code = ((s[:, 0] + layers) * width + s[:, 1] + layers) * width + s[:, 2] + layers
-        table[st.idx, code] = True
-        return table, layers
 
     def _advance(self, points) -> bool:
         st, box = self.state, self.box
@@ -147,16 +172,15 @@ class KineticTriangulation:
         status = self._repair()
         if status != FL.OK:
             return self._why(status)
-        # images are looked up by their shift relative to the wrapped originals
-        w = np.floor(self.X / box).astype(np.int64)
-        xw = self.X - w * box
         lo, hi = st.lo + drift, st.hi - drift
         for _ in range(4):
-            table, layers = self._table(w)
+            # images are looked up by their shift relative to the wrapped originals
+            xw, w, table, layers = _presence(self.X, box, st.idx, st.shifts)
             n_bad, n_fatal, missing = check_state(st, xw, box, False, table, layers, lo, hi)
             if n_fatal:
                 return self._why("check")
             if n_bad == 0:
+                self._renumber()
                 return True
             rows = np.unique(missing, axis=0)
             rows[:, 1:] -= w[rows[:, 0]]  # back to shifts of the unwrapped originals
@@ -164,6 +188,17 @@ class KineticTriangulation:
                 return self._why("insert")
             self.counters["inserted_images"] += len(rows)
         return self._why("rounds")
+
+    def _renumber(self) -> None:
+        """Every REORDER_EVERY repairs, put the tetrahedra back in Morton order: flips scatter
+        the new ones over the slots, and the passes over rings and faces then miss the cache."""
+        self._since_order += 1
+        if self._since_order < REORDER_EVERY:
+            return
+        st = self.state
+        renum = BW.reorder(st.V, st.S, st.NB, st.C, st.R2, st.n_tets, st.lo, st.hi - st.lo)
+        st.last = int(renum[st.last]) if st.last < len(renum) else 0
+        self._since_order = 0
 
     def _repair(self):
         """Flip the moved triangulation Delaunay; where flips give up, re-triangulate the damaged

@@ -98,8 +98,11 @@ class Tessellation:
         self._facet_areas = _readonly(area)
         self._facet_centroids = _readonly(cen)
         self._facet_normals = _readonly(nrm)
-        self._facet_pairs = _readonly(np.stack([fa, tri.idx[fb]], axis=1))
-        self._facet_shifts = _readonly(tri.shifts[fb].copy())
+        pairs = np.empty((len(fa), 2), dtype=np.int64)
+        pairs[:, 0] = fa
+        np.take(tri.idx, fb, out=pairs[:, 1])
+        self._facet_pairs = _readonly(pairs)
+        self._facet_shifts = None  # gathered when first asked for (a dynamics step does not)
         self._volumes = _readonly(vol)
         self._areas = _readonly(surf)
         self._n_faces = _readonly(nf)
@@ -220,6 +223,8 @@ class Tessellation:
 
     @property
     def facet_shifts(self) -> np.ndarray:
+        if self._facet_shifts is None:
+            self._facet_shifts = _readonly(self._tri.shifts[self._fb])
         return self._facet_shifts
 
     @property
@@ -382,7 +387,7 @@ class Tessellation:
         """Per-facet table (pandas DataFrame): cells, shift, area, centroid, normal, zero flag."""
         import pandas as pd
 
-        p, s, c, n = self._facet_pairs, self._facet_shifts, self._facet_centroids, self._facet_normals
+        p, s, c, n = self._facet_pairs, self.facet_shifts, self._facet_centroids, self._facet_normals
         return pd.DataFrame(
             {
                 "i": p[:, 0], "j": p[:, 1], "shift_x": s[:, 0], "shift_y": s[:, 1], "shift_z": s[:, 2],
