@@ -162,9 +162,24 @@ def _is_vertex(P, S, t, y0, y1, y2, r2):
     return False
 
 
+@njit(cache=True, inline="always")
+def _wrap_cell(g, m):
+    """Grid cell g on a periodic axis of m cells: (cell in 0 .. m-1, box shift). Without integer
+    division where g is within one box of the grid (every sphere the image check searches): a
+    division per cell was most of the check's cost."""
+    if 0 <= g < m:
+        return g, 0
+    if -m <= g < 0:
+        return g + m, -1
+    if m <= g < 2 * m:
+        return g - m, 1
+    w = g % m
+    return w, (g - w) // m
+
+
 @njit(cache=True)
 def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present,
-                     present, layers):
+                     present, layers, R2):
     """Check that the Delaunay tetrahedra around the original points are those of the periodic set.
 
     A tetrahedron with an original vertex is Delaunay for the infinite periodic point set when
@@ -181,6 +196,11 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
     ``present`` (N, (2 layers + 1)^3) bool, when not empty, says which images are in the
     extended set (for points that have moved since it was built); spheres inside ``[lo, hi)``
     still skip the search, so the caller shrinks that region by the largest displacement.
+
+    An empty ``src`` means every tetrahedron uses its own circumcentre. ``R2`` (K,), when not
+    empty, holds the squared circumradii that go with ``H`` (a live
+    Bowyer-Watson state keeps them): read in order instead of recomputed from a vertex, which
+    is a scattered read per tetrahedron.
 
     Returns
     -------
@@ -215,15 +235,18 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
                 foreign = True
         if not has_orig:
             continue
-        s = src[t]
+        s = src[t] if src.shape[0] > 0 else t
         if s < 0 or foreign:
             n_bad += 1
             n_fatal += 1
             continue
-        p = S[t, 0]
-        r2 = 0.0
-        for d in range(3):
-            r2 += (H[s, d] - P[p, d]) ** 2
+        if R2.shape[0] > 0 and R2[s] >= 0.0:
+            r2 = R2[s]
+        else:
+            p = S[t, 0]
+            r2 = 0.0
+            for d in range(3):
+                r2 += (H[s, d] - P[p, d]) ** 2
         r = np.sqrt(r2)
         inside = True
         for d in range(3):
@@ -245,14 +268,11 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
         bad = False
         fatal = False
         for g0 in range(g_lo[0], g_hi[0] + 1):
-            w0 = g0 % nc[0]
-            s0 = (g0 - w0) // nc[0]
+            w0, s0 = _wrap_cell(g0, nc[0])
             for g1 in range(g_lo[1], g_hi[1] + 1):
-                w1 = g1 % nc[1]
-                s1 = (g1 - w1) // nc[1]
+                w1, s1 = _wrap_cell(g1, nc[1])
                 for g2 in range(g_lo[2], g_hi[2] + 1):
-                    w2 = g2 % nc[2]
-                    s2 = (g2 - w2) // nc[2]
+                    w2, s2 = _wrap_cell(g2, nc[2])
                     c = (w0 * nc[1] + w1) * nc[2] + w2
                     for q in range(counts[c], counts[c + 1]):
                         j = order[q]

@@ -83,6 +83,8 @@ def _grid(box: np.ndarray, n: int) -> np.ndarray:
 
 
 NO_TABLE = np.zeros((0, 1), dtype=np.bool_)
+NO_RADII = np.zeros(0)
+IDENTITY = np.zeros(0, dtype=np.int64)  # as ``src``: every tetrahedron uses its own circumcentre
 
 #: image padding of the Bowyer-Watson path, in mean spacings: thin, since the left-out images
 #: that turn out to be Delaunay neighbours are found and inserted afterwards
@@ -150,14 +152,14 @@ class BWState:
 
 
 def check_state(st: BWState, points, box, present: bool, table=NO_TABLE, layers: int = 0,
-                lo=None, hi=None):
-    """The circumsphere verification of a live state (see ``K.shell_violations``)."""
+                lo=None, hi=None, nc=None):
+    """The circumsphere verification of a live state (see ``K.shell_violations``); ``nc`` is
+    the search grid, ``_grid(box, n)`` unless given."""
     n = points.shape[0]
-    nc = _grid(box, n)
-    src = np.arange(st.n_tets, dtype=np.int64)
+    nc = _grid(box, n) if nc is None else nc
     return K.shell_violations(st.V, points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi,
-                              st.S[: st.n_tets], st.C[: st.n_tets], src, 4, n, int(max(64, 8 * nc.prod())),
-                              present, table, layers)
+                              st.S[: st.n_tets], st.C[: st.n_tets], IDENTITY, 4, n, int(max(64, 8 * nc.prod())),
+                              present, table, layers, st.R2[: st.n_tets])
 
 
 def insert_images(st: BWState, points, box, rows) -> bool:
@@ -276,7 +278,7 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
         H, U, D, E = K.circumcentres(P, S)
         src = K.flat_sources(S, NB, D, E, FLAT_TOL)
         n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False,
-                                          NO_TABLE, 0)
+                                          NO_TABLE, 0, NO_RADII)
         # an original on the hull of the extended set (a void in the padding, as when all points
         # of a tiny box sit at one end) has an open star that no circumsphere test can see
         open_star = bool(((S < n).any(axis=1) & (NB < 0).any(axis=1)).any())

@@ -23,7 +23,7 @@ from . import _bowyer_watson as BW
 from . import _flips as FL
 from . import _local as LR
 from ._memory import retain_freed_memory
-from ._triangulate import (Triangulation, build_bowyer_watson, check_state, insert_images, triangulate,
+from ._triangulate import (Triangulation, _grid, build_bowyer_watson, check_state, insert_images, triangulate,
                            triangulation_of)
 from ._validate import as_points, wrap
 from .tessellation import Tessellation
@@ -158,6 +158,7 @@ class KineticTriangulation:
         self.X0 = self.X.copy()
         self.state = build_bowyer_watson(self.X, self.box)
         self.spacing = float(np.prod(self.box) / len(points)) ** (1.0 / 3.0)
+        self._grid = _grid(self.box, len(points))  # of the image check's searches
         if self.state is None:
             self.counters["qhull_rebuilds"] += 1
             return triangulate(self.X, self.box, "qhull")
@@ -176,7 +177,7 @@ class KineticTriangulation:
         for _ in range(4):
             # images are looked up by their shift relative to the wrapped originals
             xw, w, table, layers = _presence(self.X, box, st.idx, st.shifts)
-            n_bad, n_fatal, missing = check_state(st, xw, box, False, table, layers, lo, hi)
+            n_bad, n_fatal, missing = check_state(st, xw, box, False, table, layers, lo, hi, self._grid)
             if n_fatal:
                 return self._why("check")
             if n_bad == 0:
