@@ -433,6 +433,20 @@ def _local_edge(p, q):
     return 5
 
 
+@njit(cache=True, inline="always")
+def _ring_mean(H, src, ring, s0, L):
+    """Mean of the Voronoi vertices of the ring ``ring[s0:s0 + L]``."""
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    for k in range(L):
+        h = src[ring[s0 + k]]
+        m0 += H[h, 0]
+        m1 += H[h, 1]
+        m2 += H[h, 2]
+    return m0 / L, m1 / L, m2 / L
+
+
 @njit(cache=True)
 def facet_geometry(P, H, src, fa, fb, ptr, ring):
     """Area vector, area, centroid and unit normal (from ``fa`` towards ``fb``) of every facet.
@@ -449,17 +463,7 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
     for f in range(F):
         s0 = ptr[f]
         L = ptr[f + 1] - s0
-        m0 = 0.0
-        m1 = 0.0
-        m2 = 0.0
-        for k in range(L):
-            h = src[ring[s0 + k]]
-            m0 += H[h, 0]
-            m1 += H[h, 1]
-            m2 += H[h, 2]
-        m0 /= L
-        m1 /= L
-        m2 /= L
+        m0, m1, m2 = _ring_mean(H, src, ring, s0, L)
         A0 = 0.0
         A1 = 0.0
         A2 = 0.0
@@ -552,18 +556,9 @@ def cell_moments(P, H, src, idx, fa, fb, ptr, ring, avec, area, cen, N, zero_tol
             continue
         s0 = ptr[f]
         L = ptr[f + 1] - s0
-        mm0 = 0.0
-        mm1 = 0.0
-        mm2 = 0.0
+        mm0 = mm1 = mm2 = 0.0
         if with_moments:  # the ring's mean, for the second moments only
-            for k in range(L):
-                h = src[ring[s0 + k]]
-                mm0 += H[h, 0]
-                mm1 += H[h, 1]
-                mm2 += H[h, 2]
-            mm0 /= L
-            mm1 /= L
-            mm2 /= L
+            mm0, mm1, mm2 = _ring_mean(H, src, ring, s0, L)
         for side in range(2):
             if side == 0:
                 apex = fa[f]

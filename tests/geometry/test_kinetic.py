@@ -103,49 +103,46 @@ def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
     assert c["full_rebuilds"] <= 1 + 0.02 * c["steps"]
 
 
-def test_local_retriangulation_mends_what_flips_cannot():
-    """One point moved by a quarter spacing turns tetrahedra inside out: the damaged region is
-    re-triangulated locally (no full rebuild), and the result is that of a fresh build."""
+def _single_moves(n_moves=20):
+    """A fresh engine per move of one point by a quarter spacing (within the drift limit),
+    each result compared with a fresh build; returns the summed counters of the repairs."""
     points, box = data.random_points(200, seed=2)
     rng = np.random.default_rng(1)
     types = np.arange(200) % 2
-    local = full = 0
-    for _ in range(20):
-        kt = KineticTriangulation(box)
-        kt.tessellate(points)
-        q = points.copy()
-        d = rng.normal(size=3)
-        q[rng.integers(200)] += 0.25 * d / np.linalg.norm(d)  # within the drift limit
-        _compare(kt, np.mod(q, box), box, types)
-        local += kt.counters["local_rebuilds"]
-        full += kt.counters["full_rebuilds"] - 1
-    # measured 5 of 20 moves (10 before inverted slivers were unfolded by single flips; the
-    # others are mended by flips alone)
-    assert local >= 3
-    # measured 1: a region that reaches the outer faces of the super-tetrahedron; the result is
-    # exact either way (compared above)
-    assert full <= 2
-
-
-def test_inverted_tetrahedra_are_unfolded_by_single_flips():
-    """A point moved by a quarter spacing turns tetrahedra inside out; most of them are mended
-    by one 2-3 or 3-2 flip whose new tetrahedra are all positive (no local re-triangulation),
-    and the result is that of a fresh build."""
-    points, box = data.random_points(200, seed=2)
-    rng = np.random.default_rng(1)
-    types = np.arange(200) % 2
-    unfolded = local = 0
-    for _ in range(20):
+    total = {"local_rebuilds": 0, "unfolded": 0, "full_rebuilds": 0}
+    for _ in range(n_moves):
         kt = KineticTriangulation(box)
         kt.tessellate(points)
         q = points.copy()
         d = rng.normal(size=3)
         q[rng.integers(200)] += 0.25 * d / np.linalg.norm(d)
         _compare(kt, np.mod(q, box), box, types)
-        unfolded += kt.counters["unfolded"]
-        local += kt.counters["local_rebuilds"]
-    assert unfolded >= 20  # measured 33 in 20 moves, against 5 local re-triangulations
-    assert unfolded > 3 * local
+        for k in total:
+            total[k] += kt.counters[k]
+    total["full_rebuilds"] -= n_moves  # each engine's first build is not a repair
+    return total
+
+
+def test_local_retriangulation_mends_what_flips_cannot():
+    """One point moved by a quarter spacing turns tetrahedra inside out: where no single flip
+    mends them, the damaged region is re-triangulated locally (no full rebuild), and the result
+    is that of a fresh build."""
+    c = _single_moves()
+    # measured 5 of 20 moves (10 before inverted slivers were unfolded by single flips; the
+    # others are mended by flips alone)
+    assert c["local_rebuilds"] >= 3
+    # measured 0 (1 before the unfolding flips: a region that reaches the outer faces of the
+    # super-tetrahedron); the result is exact either way (compared above)
+    assert c["full_rebuilds"] <= 2
+
+
+def test_inverted_tetrahedra_are_unfolded_by_single_flips():
+    """Most tetrahedra such moves turn inside out are mended by one 2-3 or 3-2 flip whose new
+    tetrahedra are all positive (no local re-triangulation), and the result is that of a fresh
+    build."""
+    c = _single_moves()
+    assert c["unfolded"] >= 20  # measured 33 in 20 moves, against 5 local re-triangulations
+    assert c["unfolded"] > 3 * c["local_rebuilds"]
 
 
 def test_from_a_lattice_and_with_large_moves():
