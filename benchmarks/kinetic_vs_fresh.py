@@ -1,13 +1,15 @@
 """The kinetic engine against fresh builds, step after step, at any size and state.
 
-Usage: python benchmarks/kinetic_vs_fresh.py [--n 512] [--warmup 1500] [--steps 300]
+Usage: python benchmarks/kinetic_vs_fresh.py [--n 512] [--warmup 1500] [--steps 300] [--permuted]
 
 A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps with the kinetic engine; then, for
 ``--steps`` steps, the kinetic tessellation of each state is compared with a fresh build of the
 same points: face counts, volumes and areas (rtol 1e-11) and forces (largest difference over the
 largest force). Prints the steps that differ, the force differences and the engine's counters
 (full rebuilds and why). The tests do the same at N <= 216; this is for the sizes and the long
-warm-ups that are too slow for them.
+warm-ups that are too slow for them. With ``--permuted`` a fresh build of the same points in a
+random order is compared with the fresh build too: the spread of the forces between two exact
+builds (the order of the sums), against which the kinetic engine's differences are to be read.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--warmup", type=int, default=1500)
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--permuted", action="store_true")
     args = ap.parse_args(argv)
 
     from hitgeom.geometry import tessellate
@@ -39,7 +42,8 @@ def main(argv=None):
     for _ in range(args.warmup):
         s, _ = step(s, p, rd, kt)
     kt = KineticTriangulation(box)  # counters from here
-    rel, bad = [], 0
+    rel, bad, rel_fresh = [], 0, []
+    order = np.random.default_rng(0)
     for i in range(args.steps):
         a = kt.tessellate(s.positions, gradients=True)
         b = tessellate(s.positions, box, gradients=True)
@@ -49,6 +53,13 @@ def main(argv=None):
         _, wb = energy_of(b, types, s0=p.s0, sigma=p.sigma)
         fa, fb = -a.gradient(*wa), -b.gradient(*wb)
         rel.append(np.abs(fa - fb).max() / np.abs(fb).max())
+        if args.permuted:
+            perm = order.permutation(p.n)
+            c = tessellate(s.positions[perm], box, gradients=True)
+            _, wc = energy_of(c, types[perm], s0=p.s0, sigma=p.sigma)
+            fc = np.empty_like(fb)
+            fc[perm] = -c.gradient(*wc)
+            rel_fresh.append(np.abs(fc - fb).max() / np.abs(fb).max())
         if not same or rel[-1] > 5e-11:
             bad += 1
             print(f"step {i}: differs (geometry equal: {same}, force difference {rel[-1]:.2e})")
@@ -57,6 +68,9 @@ def main(argv=None):
     # each loop calls the engine twice (the comparison, then the step on the same points)
     print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "
           f"force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")
+    if rel_fresh:
+        print(f"two fresh builds (points in another order): force difference max {max(rel_fresh):.1e}, "
+              f"median {np.median(rel_fresh):.1e} of the largest force")
     print(f"full rebuilds {c['full_rebuilds']} (the first build included), local re-triangulations "
           f"{c['local_rebuilds']}, flips per step {c['flips'] / args.steps:.0f} (of which inverted slivers "
           f"unfolded {c['unfolded'] / args.steps:.1f}); why repairs gave up: "
