@@ -95,7 +95,7 @@ def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
         _compare(kt, s.positions, box, types, ftol=5e-11)
         s, _ = step(s, p, rd, kt)
     c = kt.counters
-    # measured: 5441 inverted slivers unfolded by one flip in 300 steps, 102 local
+    # measured: 5394 inverted slivers unfolded by one flip in 300 steps, 110 local
     # re-triangulations for the rest (299 before slivers were unfolded): both paths are taken
     assert c["unfolded"] >= 3000
     assert c["local_rebuilds"] >= 30
