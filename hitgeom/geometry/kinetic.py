@@ -23,8 +23,15 @@ from . import _bowyer_watson as BW
 from . import _flips as FL
 from . import _local as LR
 from ._memory import retain_freed_memory
-from ._triangulate import (Triangulation, _grid, build_bowyer_watson, check_state, insert_images, triangulate,
-                           triangulation_of)
+from ._triangulate import (
+    Triangulation,
+    _grid,
+    build_bowyer_watson,
+    check_state,
+    insert_images,
+    triangulate,
+    triangulation_of,
+)
 from ._validate import as_points, wrap
 from .tessellation import Tessellation
 
@@ -33,8 +40,7 @@ from .tessellation import Tessellation
 #: grows with the drift (N = 512 bilayer: 0.35 ms per step at 0.1 spacing, 0.8 ms at 0.6); a
 #: rebuild (~5 ms there) every few hundred steps is cheaper.
 DRIFT_LIMIT = 0.3
-#: repairs between two renumberings of the tetrahedra along a Morton curve (a renumbering
-#: costs about what 1.5 steps of facet rings cost at N = 512: 0.29 ms)
+#: repairs between two renumberings of the tetrahedra along a Morton curve, as after a build
 REORDER_EVERY = 25
 #: damaged regions re-triangulated per step at most (each followed by more flips)
 MAX_LOCAL = 16
