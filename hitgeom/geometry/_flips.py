@@ -79,6 +79,49 @@ def _push(arr, n, v):
     return arr, n + 1
 
 
+@njit(cache=True, inline="always")
+def _distinct(x0, x1, x2, x3, x4, x5, y0, y1, y2):
+    """Whether the outer neighbours x0..x5 of a flip (-1 on the hull) are pairwise distinct and
+    none of the flipped tetrahedra y0..y2 (y2 = -1 for a 2-3 flip). A tetrahedron twice among them
+    would already have a new tetrahedron's four vertices, or be glued to a flipped one along two
+    faces (a twin folded onto an inverted sliver): the flip would then tie the adjacency in a
+    knot, so it is not made."""
+    xs = (x0, x1, x2, x3, x4, x5)
+    for i in range(6):
+        u = xs[i]
+        if u < 0:
+            continue
+        if u == y0 or u == y1 or u == y2:
+            return False
+        for j in range(i + 1, 6):
+            if xs[j] == u:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _link23(S, NB, t, k):
+    """Whether the 2-3 flip of face k of t keeps the triangulation a simplicial complex."""
+    n = NB[t, k]
+    x = np.empty(6, dtype=np.int64)
+    q = 0
+    for y in range(4):
+        if y != k:
+            v = S[t, y]
+            x[q] = NB[t, y]
+            x[q + 3] = _face_nb(S, NB, n, v)
+            q += 1
+    return _distinct(x[0], x[1], x[2], x[3], x[4], x[5], t, n, -1)
+
+
+@njit(cache=True, inline="always")
+def _link32(S, NB, t, n, m, p0, p1):
+    """Whether the 3-2 flip of the edge p0-p1 around t, n, m keeps the triangulation a
+    simplicial complex."""
+    return _distinct(_face_nb(S, NB, t, p1), _face_nb(S, NB, t, p0), _face_nb(S, NB, n, p1),
+                     _face_nb(S, NB, n, p0), _face_nb(S, NB, m, p1), _face_nb(S, NB, m, p0), t, n, m)
+
+
 @njit(cache=True)
 def _flip23(V, S, NB, C, R2, n_tets, free, n_free, t, k, stack, top, rec, n_rec):
     """2-3 flip of face k of t: t and its neighbour n become three tetrahedra around the edge
@@ -204,7 +247,7 @@ def _unfold(V, S, NB, C, R2, n_tets, free, n_free, t, stack, top, rec, n_rec):
         if n < 0:
             continue
         b = _apex(S, n, t, k)
-        ok = True
+        ok = _link23(S, NB, t, k)
         for x in range(4):
             if x != k and not _positive_with(V, S, t, x, b):
                 ok = False
@@ -232,6 +275,8 @@ def _unfold(V, S, NB, C, R2, n_tets, free, n_free, t, stack, top, rec, n_rec):
         if not (S[n_s, 0] == x or S[n_s, 1] == x or S[n_s, 2] == x or S[n_s, 3] == x):
             continue
         if not (_positive_with(V, S, t, iq, x) and _positive_with(V, S, t, ip, x)):
+            continue
+        if not _link32(S, NB, n_s, n_r, t, p, q):
             continue
         # as in the Delaunay 3-2 flip: around the edge p-q, n_s = (r, p, q, x), n_r = (s, p, q, x),
         # t = (r, s, p, q); the new triangle is (r, s, x)
@@ -343,6 +388,9 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
                 continue
             if (o0 > 0) == (o1 > 0) == (o2 > 0):
                 # 2-3: replace t, n by three tetrahedra around the new edge a-b
+                if not _link23(S, NB, t, k):
+                    rec, n_rec = _push(rec, n_rec, t)
+                    continue  # the edge a-b exists already (a twin): not a flip, a local repair
                 if n_tets + 1 > cap or top + 3 > stack.shape[0]:
                     return FAIL_CAPACITY, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
                 n_tets, n_free, top, rec, n_rec = _flip23(V, S, NB, C, R2, n_tets, free, n_free, t, k, stack, top, rec,
@@ -364,9 +412,9 @@ def repair(V, S, NB, C, R2, n_tets, max_flips, start):
             p1 = f[(odd + 1) % 3]
             r = f[(odd + 2) % 3]
             m = _face_nb(S, NB, t, r)  # across (a, p0, p1)
-            if m < 0 or _face_nb(S, NB, n, r) != m or R2[m] < 0.0:
+            if m < 0 or _face_nb(S, NB, n, r) != m or R2[m] < 0.0 or not _link32(S, NB, t, n, m, p0, p1):
                 rec, n_rec = _push(rec, n_rec, t)
-                continue  # edge p0-p1 has degree > 3, or the third tet is damaged: not now
+                continue  # edge p0-p1 has degree > 3, the third tet is damaged, or a twin: not now
             if top + 2 > stack.shape[0]:
                 return FAIL_CAPACITY, _compact(S, NB, C, R2, n_tets, free, n_free, rec, n_rec), flips, unfolded, none
             # 3-2: t = (a, p0, p1, r), n = (b, p0, p1, r), m = (a, b, p0, p1) -> (a, b, r, p0), (a, b, r, p1)

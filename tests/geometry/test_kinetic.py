@@ -1,5 +1,7 @@
 """The kinetic triangulation gives, step after step, the tessellation of a fresh build."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -143,6 +145,35 @@ def test_inverted_tetrahedra_are_unfolded_by_single_flips():
     c = _single_moves()
     assert c["unfolded"] >= 20  # measured 33 in 20 moves, against 5 local re-triangulations
     assert c["unfolded"] > 3 * c["local_rebuilds"]
+
+
+def test_flips_never_tie_the_adjacency_in_a_knot():
+    """A moved state (N = 512, s0 = 5.3, sigma = 4.0) where Delaunay flips fold a twin onto an
+    inverted sliver and a 3-2 flip next to it used to corrupt the neighbour links (and read out
+    of bounds, which corrupted the heap of calibration workers): flips whose outer neighbours are
+    not distinct are not made, and the repaired arrays stay a consistent triangulation."""
+    from hitgeom.geometry import _flips as FL
+
+    d = np.load(Path(__file__).parents[1] / "data" / "twin_state_512.npz")
+    V = d["V"]
+    n_tets = len(d["S"])
+    S = np.full((int(d["cap"]), 4), -1, dtype=np.int64)
+    NB = np.full((int(d["cap"]), 4), -1, dtype=np.int64)
+    S[:n_tets], NB[:n_tets] = d["S"], d["NB"]
+    C = np.zeros((len(S), 3))
+    R2 = np.zeros(len(S))
+    status, n_tets, flips, unfolded, damaged = FL.repair(V, S, NB, C, R2, n_tets, int(d["max_flips"]),
+                                                         np.empty(0, dtype=np.int64))
+    assert flips > 1000 and unfolded > 10  # measured 1520 flips, 80 inverted slivers unfolded
+    assert len(damaged) > 0  # what no flip may mend is left to the local re-triangulation
+    assert S[:n_tets].min() >= 0 and S[:n_tets].max() < len(V)
+    for t in range(n_tets):
+        for k in range(4):
+            n = NB[t, k]
+            if n < 0:
+                continue
+            face = set(S[t]) - {S[t, k]}
+            assert 0 <= n < n_tets and face <= set(S[n]) and t in NB[n], (t, k, S[t], n, S[n])
 
 
 def test_from_a_lattice_and_with_large_moves():
