@@ -166,8 +166,8 @@ def _is_vertex(P, S, t, y0, y1, y2, r2):
 def _wrap_cell(g, m):
     """Grid cell g on a periodic axis of m cells: (cell in 0 .. m-1, box shift). Without integer
     division where g is within one box of the grid (every sphere the image check searches; the
-    image check went from 0.32 to 0.28 ms per step at N = 512 with it and the squared radii read
-    in order, `benchmarks/profile_step.py --n 512 --warmup 200`)."""
+    image check went from 0.32 to 0.28 ms per step at N = 512 with this alone,
+    `benchmarks/profile_step.py --n 512 --warmup 200`)."""
     if 0 <= g < m:
         return g, 0
     if -m <= g < 0:
