@@ -36,7 +36,7 @@ def main(argv=None):
     print("|---|---|---|---|---|")
     for zf in (1.0, 3.0):
         labels, spacing = data.rasterize(points, box, voxels_per_l0=args.voxels, z_factor=zf)
-        t = measure.from_labels(labels, spacing, types={i + 1: "AB"[c] for i, c in enumerate(codes)})
+        t = measure.from_labels(labels, spacing, types={i + 1: "AB"[c] for i, c in enumerate(codes)}, smoothing=0)
         ok = ~(t.cells["cut"] | t.cells["background"]).to_numpy()
         idx = t.cells["label"].to_numpy()[ok] - 1
         dv = np.abs(t.cells["volume"].to_numpy()[ok] / exact.volumes[idx] - 1)

@@ -11,3 +11,18 @@ settings.load_profile("hitgeom")
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _private_cache(tmp_path_factory):
+    """Label-path calibrations computed by the tests go to a cache of the test session, not the
+    user's (the shipped table's precomputed resolutions are read from the package)."""
+    import os
+
+    old = os.environ.get("HITGEOM_CACHE")
+    os.environ["HITGEOM_CACHE"] = str(tmp_path_factory.mktemp("hitgeom-cache"))
+    yield
+    if old is None:
+        os.environ.pop("HITGEOM_CACHE", None)
+    else:
+        os.environ["HITGEOM_CACHE"] = old

@@ -86,3 +86,71 @@ def test_measure_a_surface_mesh(tmp_path, capsys):
     assert len(facets) == 1 and facets["area"].iloc[0] == 1.0 and facets["nx"].iloc[0] == 1.0
     report = json.loads(capsys.readouterr().out)
     assert report["warnings"]  # both cubes touch background: no cell to rest signatures on
+
+
+def _ovule_types(tmp_path):
+    import h5py
+
+    with h5py.File(data.path("plantseg_sample_ovule.h5")) as f:
+        labels = np.unique(f["label"][:])
+    labels = labels[labels > 0]
+    p = tmp_path / "ovule_types.csv"
+    pd.DataFrame({"label": labels, "type": np.where(np.arange(len(labels)) % 2, "inner", "outer")}).to_csv(p, index=False)
+    return p
+
+
+def test_a_stack_with_nothing_to_estimate_says_why(tmp_path, capsys):
+    """The bundled PlantSeg ovule: every cell touches the image border or background. estimate
+    says so in one line (exit 2); measure's figure says so instead of drawing empty axes."""
+    stack, types = data.path("plantseg_sample_ovule.h5"), _ovule_types(tmp_path)
+    assert main(["estimate", str(stack), "--types", str(types), "-o", str(tmp_path / "e"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "0 of 47 cells are whole and unflagged" in err and "touch the image border" in err
+    assert main(["measure", str(stack), "--types", str(types), "-o", str(tmp_path / "m"), "--no-progress",
+                 "--n-boot", "10"]) == 0
+    meta = json.loads((tmp_path / "m" / "signatures.json").read_text())["_meta"]
+    assert meta["exclusions"]["interface"] == 0 and meta["exclusions"]["cut"] == 47
+    assert any("no interface cell" in w for w in meta["warnings"])
+
+    from hitgeom import measure
+    from hitgeom.measure.figure import signature_figure
+    from hitgeom.measure.io import read_labels
+
+    lab, sp = read_labels(stack)
+    t = measure.from_labels(lab, sp, types=str(types))
+    fig = signature_figure(measure.orientation(t), measure.heterotypic_facets(t), measure.registry(t),
+                           measure.heights(t), reason=measure.exclusions(t)["reason"])
+    drawn = [txt.get_text() for ax in fig.axes for txt in ax.texts]
+    assert len(fig.axes) == 1 and any("No interface cell" in d and "47 touch the image border" in d for d in drawn)
+
+
+def test_quality_flags_reach_cells_csv_and_keep_flagged_keeps_them(tmp_path, capsys):
+    """Merged cells are flagged in cells.csv with their reason and left out of the counts;
+    --keep-flagged keeps them in."""
+    from hitgeom.calibrate import default_table_path
+
+    with np.load(default_table_path() / "work" / "s0-5.500_sigma-1.2000_r0" / "snapshot_3.npz") as d:
+        pts, types, box = d["positions"], d["types"], d["box"]
+    labels, spacing, cells = data.rasterize_view(pts, box, voxels_per_l0=8, z_factor=2,
+                                                 centre=box / 2 + [0, 0, box[2] / 4])
+    tmap = {i + 1: "AB"[types[c]] for i, c in enumerate(cells)}
+    merged, rec = data.merge_cells(labels, 0.03, types=tmap, seed=2)
+    np.savez(tmp_path / "m.npz", labels=merged, spacing=spacing * 7.3)
+    pd.DataFrame({"label": list(tmap), "type": list(tmap.values())}).to_csv(tmp_path / "t.csv", index=False)
+    runs = {}
+    for extra in ([], ["--keep-flagged"]):
+        out = tmp_path / ("keep" if extra else "drop")
+        assert main(["measure", str(tmp_path / "m.npz"), "--types", str(tmp_path / "t.csv"), "-o", str(out),
+                     "--n-boot", "10", "--no-figure", "--no-progress", *extra]) == 0
+        runs[bool(extra)] = (pd.read_csv(out / "cells.csv"), json.loads((out / "signatures.json").read_text()))
+    cells, sig = runs[False]
+    inside = cells[~cells["cut"]]
+    survivors = set(rec["label"]) & set(inside["label"])
+    assert survivors and inside.set_index("label").loc[sorted(survivors), "flag_merged"].mean() > 0.9
+    assert inside["flag_reason"].fillna("").str.startswith("merged").sum() >= len(survivors) * 0.9
+    assert sig["_meta"]["quality"]["counts"]["merged"] >= len(survivors) * 0.9
+    kept_cells, kept = runs[True]
+    assert not kept_cells["flagged"].any() and kept_cells["flag_merged"].sum() == cells["flag_merged"].sum()
+    assert kept["_meta"]["n_interface_cells"] + kept["_meta"]["n_bulk_cells"] > \
+        sig["_meta"]["n_interface_cells"] + sig["_meta"]["n_bulk_cells"]

@@ -4,9 +4,12 @@ surface mesh, a folder of cell meshes, or an exact simulated tessellation (a run
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
+
+from ..measure.labels import SMOOTHING
 
 MESH_SUFFIXES = (".vtk", ".vtu", ".vtp")
 CELL_MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
@@ -26,6 +29,12 @@ def add_input_arguments(parser, *, types_required: bool = False, stack_optional:
     parser.add_argument("--interface", nargs=2, metavar=("A", "B"),
                         help="the two types of the interface (needed when there are more than two)")
     parser.add_argument("--background", type=int, default=0, help="background label (default 0)")
+    parser.add_argument("--smoothing", type=int, default=SMOOTHING, metavar="PASSES",
+                        help=f"passes of the majority filter that denoises label boundaries before measuring "
+                             f"(default {SMOOTHING}; 0 measures the labels as they are)")
+    parser.add_argument("--keep-flagged", action="store_true",
+                        help="keep the cells that quality control flags (in pieces, merged, split, background-like) "
+                             "in the statistics; by default they are left out")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -96,7 +105,11 @@ def _label_tissue(args, types, interface):
 
     labels, spacing = read_labels(args.stack, dataset=args.dataset)
     if args.spacing is not None:
-        spacing = np.array(args.spacing)
+        given = np.array(args.spacing, float)
+        if spacing is not None and not np.allclose(given, spacing, rtol=1e-3):
+            print(f"warning: --spacing {' '.join(f'{v:g}' for v in given)} replaces the spacing "
+                  f"{' '.join(f'{v:g}' for v in spacing)} um that {Path(args.stack).name} records", file=sys.stderr)
+        spacing = given
     elif spacing is None:
         raise ValueError(
             f"{args.stack} does not record its voxel spacing: give it with --spacing DZ DY DX "
@@ -105,7 +118,8 @@ def _label_tissue(args, types, interface):
     if Path(types).suffix.lower() in LABEL_SUFFIXES:
         types, _ = read_labels(types)
     tissue = measure.from_labels(labels, spacing, types=types, background=args.background,
-                                 interface_types=interface, progress=not args.no_progress)
+                                 interface_types=interface, smoothing=args.smoothing, keep_flagged=args.keep_flagged,
+                                 progress=not args.no_progress)
     return tissue, spacing
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ._inputs import add_input_arguments, load_tissue
@@ -24,6 +23,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from .. import measure
     from .._atomic import atomic_path, write_text_atomic
+    from .._json import dumps
     from ..measure.signatures import A_MIN
 
     if args.parquet:
@@ -55,18 +55,19 @@ def run(args) -> int:
                 df.to_parquet(tmp, index=False)
             else:
                 df.to_csv(tmp, index=False)
-    write_text_atomic(out / "signatures.json", json.dumps(summary, indent=2, default=float))
+    write_text_atomic(out / "signatures.json", dumps(summary))
     if not args.no_figure:
         from ..measure.figure import signature_figure
 
         with atomic_path(out / "signatures.png") as tmp:
             signature_figure(extra["orientation"], extra["heterotypic_facets"], extra["registry"],
-                             extra["heights"], Path(str(tmp) + ".png"), title=Path(args.stack).name)
+                             extra["heights"], Path(str(tmp) + ".png"), title=Path(args.stack).name,
+                             reason=measure.exclusions(tissue)["reason"])
             Path(str(tmp) + ".png").replace(tmp)
     short = {k: round(v["value"], 4) if v["value"] == v["value"] else None
              for k, v in summary.items() if not k.startswith("_")}
-    print(json.dumps({"output": str(out), "cells": len(tissue.cells),
-                      "interface_cells": summary["_meta"]["n_interface_cells"], "signatures": short,
-                      "warnings": summary["_meta"]["warnings"]}, indent=2))
+    print(dumps({"output": str(out), "cells": len(tissue.cells),
+                 "interface_cells": summary["_meta"]["n_interface_cells"], "signatures": short,
+                 "warnings": summary["_meta"]["warnings"]}))
     return 0
 

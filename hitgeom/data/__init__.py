@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .defects import boundary_noise, crop, merge_cells, reuse_labels, split_cells, touching_pairs
 from .lattices import bcc, fcc, hcp, hexagonal_prisms, random_points, simple_cubic
-from .raster import rasterize
+from .raster import rasterize, rasterize_view, rotation_to
 
 _FILES = Path(__file__).parent / "files"
 
@@ -14,9 +15,11 @@ _FILES = Path(__file__).parent / "files"
 BUNDLED = {
     "plantseg_sample_ovule.h5": "segmented Arabidopsis ovule, 32x128x128 labels, 50 cells, "
     "spacing (0.235, 0.15, 0.15) um (PlantSeg, MIT)",
-    "example_stack.ome.tif": "simulated bilayer (N = 512, sigma = 0.8, s0 = 5.55) rasterised at 12 voxels per l0, "
-    "z spacing 2x, 48x96x96 uint16 labels (hitgeom; recipe in sim/example/)",
-    "example_types.csv": "label,type of example_stack.ome.tif (A below, B above the interfaces)",
+    "example_stack.ome.tif": "simulated bilayer (N = 512, sigma = 0.8, s0 = 5.55) seen as a finite field of view at "
+    "12 voxels per l0, z spacing 2x, l0 = 7.3 um: 48x96x96 uint16 labels, spacing in um (hitgeom; recipe in "
+    "sim/example/)",
+    "example_types.csv": "label,type of example_stack.ome.tif (A below, B above the interfaces), and the simulated "
+    "cell each label shows",
     "label_systematics.json": "voxelisation error of each signature on the label path "
     "(benchmarks/label_systematics.py)",
 }
@@ -34,4 +37,7 @@ def bundled() -> dict[str, Path]:
     return {name: _FILES / name for name in BUNDLED}
 
 
-__all__ = ["BUNDLED", "bcc", "bundled", "fcc", "hcp", "hexagonal_prisms", "path", "random_points", "rasterize", "simple_cubic"]
+__all__ = [
+    "BUNDLED", "bcc", "boundary_noise", "bundled", "crop", "fcc", "hcp", "hexagonal_prisms", "merge_cells",
+    "path", "random_points", "rasterize", "rasterize_view", "reuse_labels", "rotation_to", "simple_cubic", "split_cells", "touching_pairs",
+]

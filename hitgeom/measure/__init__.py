@@ -13,13 +13,13 @@ which returns a tidy table, or :func:`summary` for all scalar signatures with bo
 
 from .labels import from_labels
 from .meshes import from_cell_meshes, from_surface_mesh
-from .signatures import (A_MIN, NORMAL_RADIUS, bimodality, demixing, heights, heterotypic_facets,
+from .signatures import (A_MIN, NORMAL_RADIUS, bimodality, demixing, exclusions, heights, heterotypic_facets,
                          interface_cells, interface_normals, orientation, registry, shape_index)
 from .summary import summary
 from .tissue import Tissue
 
 __all__ = [
-    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "from_cell_meshes", "from_labels",
+    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "exclusions", "from_cell_meshes", "from_labels",
     "from_surface_mesh", "heights",
     "heterotypic_facets", "interface_cells", "interface_normals", "orientation", "registry",
     "shape_index", "summary",

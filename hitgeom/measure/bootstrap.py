@@ -97,7 +97,7 @@ def signature_samples(tissue: Tissue, *, names=ESTIMATE_SIGNATURES, n_boot: int 
         elif name == "registry":
             out[name] = _wmean(*per_cell(r, "registry"))
         elif name == "delta_z":
-            w, x = per_cell(h, "height")
+            w, x = per_cell(h, "height_l0")
             t = h["type"].astype(str).to_numpy()
             spreads = []
             for ty in tissue.types:

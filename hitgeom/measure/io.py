@@ -16,6 +16,32 @@ SUPPORTED = ".tif, .tiff, .h5, .hdf5, .zarr, .npy, .npz"
 _NAMES = ("label", "labels", "segmentation")
 
 
+#: micrometres per unit, for the unit names OME, OME-Zarr (UDUNITS) and ImageJ write
+_UM_PER_UNIT = {
+    "nm": 1e-3, "nanometer": 1e-3, "nanometre": 1e-3,
+    "um": 1.0, "\u00b5m": 1.0, "\u03bcm": 1.0, "micron": 1.0, "microns": 1.0, "micrometer": 1.0,
+    "micrometre": 1.0, "\\u00b5m": 1.0,
+    "mm": 1e3, "millimeter": 1e3, "millimetre": 1e3,
+    "cm": 1e4, "centimeter": 1e4, "m": 1e6, "meter": 1e6, "metre": 1e6,
+    "\u00e5": 1e-4, "a": 1e-4, "angstrom": 1e-4, "pm": 1e-6, "picometer": 1e-6,
+}
+
+
+def um_per_unit(unit) -> float:
+    """Micrometres in one ``unit`` (a length unit name as OME, OME-Zarr or ImageJ write it).
+
+    Raises
+    ------
+    ValueError
+        For a unit that is not a length (``pixel`` means the file is not calibrated).
+    """
+    key = str(unit).strip().lower()
+    if key in _UM_PER_UNIT:
+        return _UM_PER_UNIT[key]
+    raise ValueError(f"the file gives its voxel size in {unit!r}, which is not a length unit hitgeom knows; "
+                     "give the spacing in micrometres with --spacing DZ DY DX")
+
+
 def _spacing_or_none(values):
     if values is None:
         return None
@@ -37,7 +63,9 @@ def _tiff(path: Path):
             for ax in "ZYX":
                 m = re.search(rf'PhysicalSize{ax}="([0-9.eE+-]+)"', meta)
                 if m:
-                    got[ax] = float(m.group(1))
+                    u = re.search(rf'PhysicalSize{ax}Unit="([^"]+)"', meta)
+                    # OME's default unit is the micrometre
+                    got[ax] = float(m.group(1)) * (um_per_unit(u.group(1)) if u else 1.0)
             if len(got) == 3:
                 spacing = np.array([got["Z"], got["Y"], got["X"]])
         if spacing is None and tf.is_imagej and tf.imagej_metadata:
@@ -49,8 +77,9 @@ def _tiff(path: Path):
                 yr = tags["YResolution"].value
                 dx = xr[1] / xr[0] if xr[0] else None
                 dy = yr[1] / yr[0] if yr[0] else None
-                if dx and dy:
-                    spacing = np.array([float(ij["spacing"]), dy, dx])
+                unit = ij.get("unit", "micron")
+                if dx and dy and str(unit).strip().lower() not in ("pixel", "pixels", ""):
+                    spacing = np.array([float(ij["spacing"]), dy, dx]) * um_per_unit(unit)
     return arr, spacing
 
 
@@ -71,23 +100,59 @@ def _hdf5(path: Path, dataset):
     return ds, spacing
 
 
+def _ome_zarr_spacing(multiscales):
+    """(dz, dy, dx) in micrometres from OME-Zarr ``multiscales`` metadata (the first dataset's
+    scale, its spatial axes picked by name and converted from their unit), or None."""
+    if not multiscales:
+        return None
+    ms = multiscales[0]
+    scale = None
+    for tr in [*ms.get("coordinateTransformations", []), *ms["datasets"][0].get("coordinateTransformations", [])]:
+        if tr.get("type") == "scale":
+            scale = np.asarray(tr["scale"], float) * (scale if scale is not None else 1.0)
+    if scale is None:
+        return None
+    axes = ms.get("axes")
+    if not axes:
+        return _spacing_or_none(scale)
+    named = [a if isinstance(a, dict) else {"name": a} for a in axes]
+    got = {}
+    for a, v in zip(named, scale):
+        name = str(a.get("name", "")).lower()
+        if name in ("z", "y", "x"):
+            got[name] = v * (um_per_unit(a["unit"]) if a.get("unit") else 1.0)
+    return np.array([got["z"], got["y"], got["x"]]) if len(got) == 3 else None
+
+
 def _zarr(path: Path, dataset):
     import zarr
 
     node = zarr.open(str(path), mode="r")
+    if dataset:
+        if dataset not in node:
+            raise ValueError(f"{path} has no {dataset!r}; name the label array or group with --dataset")
+        node = node[dataset]
+    elif not hasattr(node, "shape") and "labels" in node and not hasattr(node["labels"], "shape"):
+        # the NGFF layout: an image with its segmentation(s) under labels/NAME/
+        names = list(node["labels"].attrs.get("labels") or []) or sorted(node["labels"].group_keys())
+        if len(names) > 1:
+            raise ValueError(f"{path} holds {len(names)} label images ({', '.join(names)}): name one with "
+                             f"--dataset labels/{names[0]}")
+        if names:
+            node = node["labels"][names[0]]
     spacing = None
     if hasattr(node, "shape"):
         arr = node
     else:
-        names = [dataset] if dataset else [n for n in (*_NAMES, "0") if n in node]
-        if not names:
-            raise ValueError(f"{path} holds no label array ({', '.join(_NAMES)}, 0); name one with --dataset")
-        arr = node[names[0]]
         ms = node.attrs.get("multiscales")
-        if ms:  # OME-Zarr: the first dataset's scale transform
-            for tr in ms[0]["datasets"][0].get("coordinateTransformations", []):
-                if tr.get("type") == "scale":
-                    spacing = _spacing_or_none(tr["scale"])
+        if ms:  # OME-Zarr: the full-resolution dataset and its scale
+            arr = node[ms[0]["datasets"][0]["path"]]
+            spacing = _ome_zarr_spacing(ms)
+        else:
+            names = [n for n in (*_NAMES, "0") if n in node and hasattr(node[n], "shape")]
+            if not names:
+                raise ValueError(f"{path} holds no label array ({', '.join(_NAMES)}, 0); name one with --dataset")
+            arr = node[names[0]]
     if spacing is None:
         spacing = _spacing_or_none(arr.attrs.get("element_size_um"))
     return arr, spacing

@@ -14,14 +14,20 @@ HDF5 datasets) are measured without loading them whole; every sum is additive ov
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 
+from .quality import FLAGS, segmentation_quality
+from .smoothing import smoothed_slab
 from .tissue import Tissue
 from .types import majority_types, resolve_types
 
 #: z slices per slab
 SLAB = 32
+#: default passes of the majority filter (:mod:`.smoothing`) before measuring
+SMOOTHING = 1
 
 
 def _check_labels(labels) -> None:
@@ -118,17 +124,21 @@ class _Accumulator:
         self.cut[np.unique(labels_face.astype(np.int64))] = True
 
 
-def _iter_slabs(labels, slab):
+def _iter_slabs(labels, slab, smoothing=0):
     nz = labels.shape[0]
     for z0 in range(0, nz, slab):
         z1 = min(nz, z0 + slab)
         # one slice of halo below for the faces between slabs
-        block = np.asarray(labels[z0 : min(nz, z1 + 1)])
+        if smoothing:
+            block = smoothed_slab(labels, z0, min(nz, z1 + 1), smoothing)
+        else:
+            block = np.asarray(labels[z0 : min(nz, z1 + 1)])
         yield z0, z1, block
 
 
-def from_labels(labels, spacing, *, types, background: int = 0, interface_types=None,
-                slab: int = SLAB, progress: bool = False) -> Tissue:
+def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0, interface_types=None,
+                smoothing: int = SMOOTHING, quality: bool = True, keep_flagged: bool = False, slab: int = SLAB,
+                progress: bool = False) -> Tissue:
     """Measure the cells and contacts of a 3D label volume.
 
     Parameters
@@ -137,13 +147,30 @@ def from_labels(labels, spacing, *, types, background: int = 0, interface_types=
         Segmentation; ``background`` marks no cell. numpy, zarr and h5py arrays are read slab
         by slab.
     spacing : (3,) float
-        Voxel size (dz, dy, dx), e.g. in micrometres.
+        Voxel size (dz, dy, dx) in ``unit``.
     types : mapping, pandas Series, path to a CSV (label,type), or a (Z, Y, X) type image
         Cell types; a type image gives each cell its majority type.
+    unit : str
+        Length unit of ``spacing`` ("um" by default; "l0" for a rasterised simulation). The
+        signatures do not depend on it: they are dimensionless or in units of l0.
     background : int
         Label of the background.
     interface_types : (str, str), optional
         The two types of the interface; default the two types present (when there are two).
+    smoothing : int
+        Passes of the majority filter (:mod:`hitgeom.measure.smoothing`) applied to the labels
+        before measuring (default :data:`SMOOTHING`): 1 denoises boundaries uncertain by a
+        voxel, 0 measures the labels as they are. An estimate compares the
+        tissue with calibration snapshots filtered the same way.
+    quality : bool
+        Run the segmentation's quality control (:func:`hitgeom.measure.quality.segmentation_quality`,
+        on the labels as given): its per-cell measures and flags (``pieces``, ``solidity``,
+        ``volume_ratio``, ``flag_pieces``, ``flag_merged``, ``flag_split``,
+        ``flag_background_like``, ``flag_reason``) join the cell table, its report (counts,
+        roughness, warnings) goes to ``tissue.measurement["quality"]``, and flagged cells are
+        left out of every statistic.
+    keep_flagged : bool
+        Keep flagged cells in the statistics (the flags are still reported).
     slab : int
         Z slices read at a time.
     progress : bool
@@ -173,7 +200,7 @@ def from_labels(labels, spacing, *, types, background: int = 0, interface_types=
         from tqdm.auto import tqdm
 
         bar = tqdm(total=nz, unit="slice", desc="measure", dynamic_ncols=True)
-    for z0, z1, block in _iter_slabs(labels, slab):
+    for z0, z1, block in _iter_slabs(labels, slab, int(smoothing)):
         core = block[: z1 - z0]
         acc.voxels(core, z0)
         acc.faces(core[:, :, :-1], core[:, :, 1:], 2, (z0, 0, 0))
@@ -194,10 +221,34 @@ def from_labels(labels, spacing, *, types, background: int = 0, interface_types=
         bar.close()
     if hasattr(types, "shape") and len(getattr(types, "shape")) == 3:
         types = majority_types(labels, types, K, slab)
-    return _tissue(acc, sp, background, types, interface_types, labels.shape)
+    measurement = {"smoothing": int(smoothing), "background": int(background), "shape_zyx": list(labels.shape)}
+    tissue = _tissue(acc, sp, background, types, interface_types, labels.shape, unit, measurement)
+    if quality:
+        tissue = with_quality(tissue, *segmentation_quality(labels, sp, background=background, slab=slab,
+                                                             progress=progress), keep_flagged=keep_flagged)
+    return tissue
 
 
-def _tissue(acc, sp, background, types, interface_types, shape) -> Tissue:
+#: the quality-control columns that join a tissue's cell table
+QUALITY_COLUMNS = ("pieces", "solidity", "volume_ratio", *FLAGS, "flag_reason")
+
+
+def with_quality(tissue: Tissue, cells: pd.DataFrame, report: dict, *, keep_flagged: bool = False) -> Tissue:
+    """The tissue with the quality control's per-cell flags in its cell table (``flagged``
+    leaves a cell out of the statistics unless ``keep_flagged``) and its report in
+    ``measurement["quality"]``."""
+    qc = cells.set_index("label")[list(QUALITY_COLUMNS)]
+    table = tissue.cells.drop(columns=[c for c in (*QUALITY_COLUMNS, "flagged") if c in tissue.cells.columns])
+    table = table.join(qc, on="label")
+    for f in FLAGS:  # labels the quality control did not see (none in practice) are clean
+        table[f] = table[f].fillna(False).astype(bool)
+    table["flag_reason"] = table["flag_reason"].fillna("")
+    table["flagged"] = table[list(FLAGS)].any(axis=1) & (not keep_flagged)
+    report = {**report, "keep_flagged": bool(keep_flagged)}
+    return replace(tissue, cells=table, measurement={**tissue.measurement, "quality": report})
+
+
+def _tissue(acc, sp, background, types, interface_types, shape, unit, measurement) -> Tissue:
     K = acc.K
     present = np.flatnonzero(acc.n > 0)
     present = present[present != background]
@@ -274,4 +325,5 @@ def _tissue(acc, sp, background, types, interface_types, shape) -> Tissue:
                 "name the two of the interface (interface_types=, --interface A B)"
             )
         interface_types = tuple(present_types)
-    return Tissue(cells=cells, facets=facets, box=None, types=tuple(str(t) for t in interface_types), unit="um")
+    return Tissue(cells=cells, facets=facets, box=None, types=tuple(str(t) for t in interface_types), unit=unit,
+                  spacing=sp.copy(), source="labels", measurement=measurement)

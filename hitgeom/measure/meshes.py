@@ -165,7 +165,8 @@ def from_surface_mesh(mesh, *, types, background: int = 0, labels_key=None, inte
     facets = pd.DataFrame({"i": fi, "j": fj, "area": farea, "x": fc[:, 0], "y": fc[:, 1], "z": fc[:, 2],
                            "nx": fn[:, 0], "ny": fn[:, 1], "nz": fn[:, 2]})
     return Tissue(cells=cells, facets=facets, box=None,
-                  types=_pick_types(cells["type"].astype(str), interface_types), unit=unit)
+                  types=_pick_types(cells["type"].astype(str), interface_types), unit=unit,
+                  source="mesh")
 
 
 def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None = None,
@@ -239,4 +240,5 @@ def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None =
                            "x": fc[:, 0], "y": fc[:, 1], "z": fc[:, 2],
                            "nx": fn[:, 0], "ny": fn[:, 1], "nz": fn[:, 2]})
     return Tissue(cells=cells, facets=facets, box=None,
-                  types=_pick_types(cells["type"].astype(str), interface_types), unit=unit)
+                  types=_pick_types(cells["type"].astype(str), interface_types), unit=unit,
+                  source="mesh")

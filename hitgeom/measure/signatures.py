@@ -32,19 +32,49 @@ def _heterotypic(tissue: Tissue):
     return het, sign, fi, fj
 
 
+def _excluded(tissue: Tissue) -> np.ndarray:
+    c = tissue.cells
+    out = c["cut"].to_numpy(bool) | c["background"].to_numpy(bool)
+    if "flagged" in c.columns:
+        out |= c["flagged"].to_numpy(bool)
+    return out
+
+
 def interface_cells(tissue: Tissue) -> pd.DataFrame:
     """Per cell: ``interface`` (has a heterotypic facet), ``bulk`` (has none) and ``excluded``
-    (cut by the image border or touching background: in neither group)."""
+    (cut by the image border, touching background or flagged by the segmentation's quality
+    control: in neither group)."""
     het, _, fi, fj = _heterotypic(tissue)
     n = len(tissue.cells)
     has = np.zeros(n, dtype=bool)
     has[fi[het]] = True
     has[fj[het]] = True
-    excluded = (tissue.cells["cut"].to_numpy(bool) | tissue.cells["background"].to_numpy(bool))
+    excluded = _excluded(tissue)
     return pd.DataFrame({
         "label": tissue.cells["label"].to_numpy(), "type": tissue.cells["type"].to_numpy(),
         "interface": has & ~excluded, "bulk": ~has & ~excluded, "excluded": excluded,
     })
+
+
+def exclusions(tissue: Tissue) -> dict:
+    """How many cells are left out of the statistics, and why, with one sentence (``reason``)
+    that says so: ``n_cells``, ``cut`` (touch the image border), ``background`` (touch
+    background), ``flagged`` (by quality control), ``kept`` and ``interface`` (kept cells with
+    a heterotypic facet)."""
+    c = tissue.cells
+    cut, bg = c["cut"].to_numpy(bool), c["background"].to_numpy(bool)
+    flagged = c["flagged"].to_numpy(bool) if "flagged" in c.columns else np.zeros(len(c), bool)
+    flags = interface_cells(tissue)
+    out = {"n_cells": int(len(c)), "cut": int(cut.sum()), "background": int(bg.sum()),
+           "flagged": int(flagged.sum()), "kept": int((~flags["excluded"]).sum()),
+           "interface": int(flags["interface"].sum())}
+    parts = [f"{out['cut']} touch the image border" if out["cut"] else "",
+             f"{out['background']} touch background" if out["background"] else "",
+             f"{out['flagged']} are flagged by quality control" if out["flagged"] else ""]
+    why = ", ".join(p for p in parts if p)
+    out["reason"] = (f"{out['kept']} of {out['n_cells']} cells are whole and unflagged"
+                     + (f" ({why})" if why else "") + f", {out['interface']} of them at the interface")
+    return out
 
 
 def shape_index(tissue: Tissue) -> pd.DataFrame:
@@ -171,17 +201,22 @@ def registry(tissue: Tissue, *, partner: str = "largest_facet",
     neighbour with the largest shared facet. ``partner="all"``: one row per heterotypic facet.
     d is the distance between the two cell centres with the component along the local normal
     (of cell i) removed.
+
+    The partner is chosen among all heterotypic neighbours, excluded ones (cut by the image
+    border, touching background, flagged) included; a cell whose partner is excluded has no
+    row: the partner's centre is not reliable, and the next-largest neighbour is not the cell's
+    partner in registry (standing in, it gives R ~ 0).
     """
     if partner not in ("largest_facet", "all"):
         raise ValueError(f"partner must be 'largest_facet' or 'all'; got {partner!r}")
     het, _, fi, fj = _heterotypic(tissue)
     flags = interface_cells(tissue)
     excl = flags["excluded"].to_numpy()
-    keep = het & ~excl[fi] & ~excl[fj]
+    keep = het if partner == "largest_facet" else het & ~excl[fi] & ~excl[fj]
     a = tissue.facets["area"].to_numpy(float)[keep]
     ii, jj = fi[keep], fj[keep]
     if partner == "largest_facet":
-        # both orientations: each interface cell picks among its heterotypic facets
+        # both orientations: each cell picks among all its heterotypic facets
         cell = np.concatenate([ii, jj])
         other = np.concatenate([jj, ii])
         area = np.concatenate([a, a])
@@ -190,6 +225,8 @@ def registry(tissue: Tissue, *, partner: str = "largest_facet",
         first[1:] = cell[order][1:] != cell[order][:-1]
         pick = order[first]
         ii, jj, a = cell[pick], other[pick], area[pick]
+        ok = ~excl[ii] & ~excl[jj]
+        ii, jj, a = ii[ok], jj[ok], a[ok]
     pos = tissue.positions()
     nrm, _ = _normals_array(tissue, normals)
     d = tissue.delta(pos[ii], pos[jj])
@@ -203,14 +240,15 @@ def registry(tissue: Tissue, *, partner: str = "largest_facet",
 
 def heights(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
     """Signed distance of every interface cell's centre from its local interface plane (positive
-    on the types[1] side). Their spread per type is Delta z."""
+    on the types[1] side): ``height`` in the tissue's unit and ``height_l0`` in units of l0.
+    Their spread per type, in units of l0, is Delta z."""
     flags = interface_cells(tissue)
     sel = flags["interface"].to_numpy()
     nrm, pp = _normals_array(tissue, normals)
     pos = tissue.positions()
     h = np.einsum("ij,ij->i", pos[sel] - pp[sel], nrm[sel])
     return pd.DataFrame({"label": flags["label"].to_numpy()[sel], "type": flags["type"].to_numpy()[sel],
-                         "height": h})
+                         "height": h, "height_l0": h / tissue.l0})
 
 
 def demixing(tissue: Tissue) -> pd.DataFrame:

@@ -48,10 +48,11 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
         )
     normals = sig.interface_normals(tissue, radius=radius)
     flags = sig.interface_cells(tissue)
-    warnings = []
+    quality = tissue.measurement.get("quality")
+    warnings = list(quality["warnings"]) if quality else []
     if not flags["interface"].any():
-        warnings.append("every cell at the interface touches the image border or background: "
-                        "the signatures rest on no cell (image a larger region)")
+        warnings.append(f"no interface cell to measure: {sig.exclusions(tissue)['reason']}; cells cut by the "
+                        "image border or touching background are left out (image a larger, confluent region)")
     rng = np.random.default_rng(seed)
     s = sig.shape_index(tissue)
     o = sig.orientation(tissue, normals=normals)
@@ -75,7 +76,7 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
         "mean_theta_deg": _bootstrap(o["theta_deg"].to_numpy(), np.mean, n_boot, rng, level),
         "elongation": _bootstrap(o["elongation"].to_numpy(), np.mean, n_boot, rng, level),
         "registry": _bootstrap(r["registry"].to_numpy(), np.mean, n_boot, rng, level),
-        "delta_z": _bootstrap((h["height"].to_numpy(), h["type"].astype(str).to_numpy()), spread, n_boot, rng, level),
+        "delta_z": _bootstrap((h["height_l0"].to_numpy(), h["type"].astype(str).to_numpy()), spread, n_boot, rng, level),
         "facet_fraction_below_min": _bootstrap((~f["observable"].to_numpy()).astype(float), np.mean, n_boot, rng, level),
         "facet_mean_observable_area_l0": _bootstrap((f["area_l0"].to_numpy(), f["observable"].to_numpy()),
                                                     mean_obs, n_boot, rng, level),
@@ -86,5 +87,7 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
                     "normal_radius_l0": radius, "confidence_level": level, "n_boot": n_boot,
                     "n_cells": int(len(tissue.cells)), "n_interface_cells": int(flags["interface"].sum()),
                     "n_bulk_cells": int(flags["bulk"].sum()), "n_excluded_cells": int(flags["excluded"].sum()),
-                    "warnings": warnings}
+                    "exclusions": sig.exclusions(tissue), "source": tissue.source,
+                    "measurement": {k: v for k, v in tissue.measurement.items() if k != "quality"},
+                    "quality": quality, "warnings": warnings}
     return res

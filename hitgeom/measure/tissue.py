@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -10,6 +10,8 @@ import pandas as pd
 CELL_COLUMNS = ["label", "type", "x", "y", "z", "volume", "area",
                 "gxx", "gyy", "gzz", "gxy", "gxz", "gyz", "cut", "background"]
 FACET_COLUMNS = ["i", "j", "area", "x", "y", "z", "nx", "ny", "nz"]
+#: fewest whole cells (not cut, not touching background) whose mean volume defines l0
+MIN_L0_CELLS = 10
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,21 @@ class Tissue:
         The two interface types, in the order that orients normals (from ``types[0]`` to
         ``types[1]``).
     unit : str
-        Length unit ("l0" for simulations, "um" for microscopy).
+        Length unit of every length in the tables ("l0" for simulations, "um" for microscopy).
+    spacing : (3,) ndarray or None
+        Voxel size (dz, dy, dx) in ``unit`` for a tissue measured on a label volume; None
+        otherwise. An estimate uses it to compare the tissue with calibration signatures
+        measured at the same resolution.
+    source : str
+        What the tissue was measured on: "tessellation" (exact), "labels" or "mesh".
+    measurement : dict
+        How it was measured (for a label volume: ``smoothing`` passes, ``background``,
+        ``shape_zyx``), so that a calibration can be measured the same way.
+
+    Notes
+    -----
+    Every signature is dimensionless or in units of the tissue's own cell length :attr:`l0`,
+    so a tissue measured in nanometres, micrometres or l0 gives the same signatures.
     """
 
     cells: pd.DataFrame
@@ -41,6 +57,9 @@ class Tissue:
     box: np.ndarray | None
     types: tuple[str, str]
     unit: str = "l0"
+    spacing: np.ndarray | None = None
+    source: str = "tessellation"
+    measurement: dict = field(default_factory=dict)
 
     def __post_init__(self):
         missing = [c for c in CELL_COLUMNS if c not in self.cells.columns]
@@ -62,8 +81,23 @@ class Tissue:
     # ------------------------------------------------------------------ helpers
     @property
     def l0(self) -> float:
-        """Characteristic cell length: (mean cell volume)^(1/3)."""
-        return float(np.mean(self.cells["volume"])) ** (1.0 / 3.0)
+        """Characteristic cell length (mean cell volume)^(1/3), in ``unit``.
+
+        The mean is over the cells that are whole: cells cut by the image border (whose
+        measured volume is a part of the cell's) and cells flagged by quality control are left
+        out, unless fewer than :data:`MIN_L0_CELLS` cells remain, when every cell counts.
+        (Large cells are cut more often than small ones, but on crops of Poisson-Voronoi
+        tissues, whose cell volumes vary most, the mean of the whole cells is within 0.5 % of
+        the true l0: docs/measure.md.)
+        """
+        c = self.cells
+        v = c["volume"].to_numpy(float)
+        whole = ~c["cut"].to_numpy(bool)
+        if "flagged" in c.columns:
+            whole &= ~c["flagged"].to_numpy(bool)
+        if whole.sum() >= MIN_L0_CELLS:
+            v = v[whole]
+        return float(np.mean(v)) ** (1.0 / 3.0)
 
     def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """b - a, with the minimum image in a periodic box."""

@@ -87,3 +87,65 @@ def test_wrong_files(tmp_path):
     (tmp_path / "bad.h5").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="cannot read"):
         read_labels(tmp_path / "bad.h5")
+
+
+@pytest.mark.parametrize("unit,factor", [("nm", 1e-3), ("µm", 1.0), ("mm", 1e3)])
+def test_ome_tiff_units_are_converted_to_micrometres(tmp_path, unit, factor):
+    import tifffile
+
+    p = tmp_path / "a.ome.tif"
+    tifffile.imwrite(p, LAB.astype(np.uint32), ome=True,
+                     metadata={"axes": "ZYX", "PhysicalSizeZ": 500, "PhysicalSizeZUnit": unit,
+                               "PhysicalSizeY": 100, "PhysicalSizeYUnit": unit,
+                               "PhysicalSizeX": 120, "PhysicalSizeXUnit": unit})
+    np.testing.assert_allclose(read_labels(p)[1], np.array([500, 100, 120]) * factor)
+
+
+@pytest.mark.parametrize("unit,factor", [("nm", 1e-3), ("micron", 1.0), ("\\u00B5m", 1.0), ("mm", 1e3)])
+def test_imagej_units_are_converted_to_micrometres(tmp_path, unit, factor):
+    import tifffile
+
+    p = tmp_path / "a.tif"
+    tifffile.imwrite(p, LAB, imagej=True, resolution=(1 / 200, 1 / 250),
+                     metadata={"spacing": 700, "unit": unit, "axes": "ZYX"})
+    np.testing.assert_allclose(read_labels(p)[1], np.array([700, 250, 200]) * factor, rtol=1e-6)
+
+
+def test_imagej_uncalibrated_pixels_have_no_spacing(tmp_path):
+    import tifffile
+
+    p = tmp_path / "a.tif"
+    tifffile.imwrite(p, LAB, imagej=True, metadata={"spacing": 1.0, "unit": "pixel", "axes": "ZYX"})
+    assert read_labels(p)[1] is None
+
+
+def test_ome_zarr_axes_units_and_ngff_labels(tmp_path):
+    """The NGFF layout napari and ome-zarr write: an image with its segmentation under
+    labels/NAME/0, the scale given per axis (t, c, z, y, x) with UDUNITS names."""
+    import zarr
+
+    root = zarr.open_group(str(tmp_path / "img.zarr"), mode="w")
+    root.create_array("0", data=np.zeros((1, 4, 5, 6), np.uint8))
+    lab = root.create_group("labels")
+    lab.attrs["labels"] = ["cells"]
+    cells = lab.create_group("cells")
+    cells.create_array("0", data=LAB, chunks=(2, 5, 6))
+    cells.attrs["multiscales"] = [{
+        "axes": [{"name": "z", "type": "space", "unit": "nanometer"},
+                 {"name": "y", "type": "space", "unit": "micrometer"},
+                 {"name": "x", "type": "space", "unit": "micrometer"}],
+        "datasets": [{"path": "0", "coordinateTransformations": [{"type": "scale", "scale": [1500.0, 0.3, 0.3]}]}]}]
+    arr, sp = read_labels(tmp_path / "img.zarr")
+    np.testing.assert_array_equal(arr[:], LAB)
+    np.testing.assert_allclose(sp, [1.5, 0.3, 0.3])
+
+
+def test_unknown_unit_is_a_clear_error(tmp_path):
+    import tifffile
+
+    p = tmp_path / "a.ome.tif"
+    tifffile.imwrite(p, LAB.astype(np.uint32), ome=True,
+                     metadata={"axes": "ZYX", "PhysicalSizeZ": 1, "PhysicalSizeZUnit": "parsec",
+                               "PhysicalSizeY": 1, "PhysicalSizeX": 1})
+    with pytest.raises(ValueError, match="'parsec'.*--spacing"):
+        read_labels(p)
