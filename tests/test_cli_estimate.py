@@ -59,7 +59,7 @@ def test_rasterize_then_estimate_the_label_stack(table, tmp_path, capsys):
     snap = table / "work" / "s0-5.700_sigma-2.0000_r0" / "snapshot_2.npz"
     stack = tmp_path / "stack.ome.tif"
     assert main(["rasterize", str(snap), "-o", str(stack), "--voxels-per-l0", "8", "--z-factor", "2",
-                 "--shift", "0", "0", "0.25"]) == 0
+                 "--shift", "0", "0", "0.25", "--l0-um", "7.3"]) == 0
     capsys.readouterr()
     types = tmp_path / "stack_types.csv"
     assert types.exists()
@@ -69,7 +69,13 @@ def test_rasterize_then_estimate_the_label_stack(table, tmp_path, capsys):
     assert code == 0
     rec = json.loads((out / "estimate.json").read_text())
     assert rec["input"]["kind"] == "labels"
-    np.testing.assert_allclose(rec["input"]["spacing_zyx"], [0.25, 0.125, 0.125], rtol=1e-12)  # l0 = 1
+    np.testing.assert_allclose(rec["input"]["spacing_zyx"], np.array([0.25, 0.125, 0.125]) * 7.3, rtol=1e-12)
+    assert rec["input"]["unit"] == "um" and abs(rec["input"]["l0"] / 7.3 - 1) < 0.05
+    # the stack is a finite field of view: no label wraps around, so quality control flags none
+    assert rec["quality"]["counts"]["pieces"] == 0
+    # an existing stack is not overwritten silently
+    assert main(["rasterize", str(snap), "-o", str(stack)]) == 2
+    assert "exists" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args,message", [

@@ -18,9 +18,13 @@ from .runner import result_path, run_calibration
 from .table import CalibrationTable
 
 
-def _client(scheduler, n_workers):
+def dask_client(scheduler=None, n_workers: int | None = None):
+    """(client, cluster): a client of ``scheduler`` (an address or a Client; cluster None), or
+    of a new local cluster of ``n_workers`` single-threaded processes (default: one per core)."""
     from dask.distributed import Client, LocalCluster
 
+    if isinstance(scheduler, Client):
+        return scheduler, None
     if scheduler is not None:
         return Client(scheduler), None
     n = n_workers or os.cpu_count() or 1
@@ -84,7 +88,7 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
     if todo:
         from dask.distributed import as_completed
 
-        client, cluster = _client(scheduler, n_workers)
+        client, cluster = dask_client(scheduler, n_workers)
         bar = None
         try:
             if progress:

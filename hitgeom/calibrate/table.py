@@ -153,12 +153,15 @@ class CalibrationTable:
         One row per grid point (see :func:`aggregate`).
     meta : dict
         Format, versions, the campaign, the signatures.
+    path : Path or None
+        The directory the table was read from (its ``work/`` keeps the snapshot states).
     """
 
     snapshots: pd.DataFrame
     runs: pd.DataFrame
     aggregate: pd.DataFrame
     meta: dict
+    path: Path | None = None
 
     @property
     def s0_grid(self) -> np.ndarray:
@@ -246,7 +249,7 @@ class CalibrationTable:
         if missing:
             raise ValueError(f"{path}: the calibration table lacks the signature(s) {', '.join(missing)}; "
                              "regenerate it with this version of hitgeom")
-        return cls(meta=meta, **tables)
+        return cls(meta=meta, path=path, **tables)
 
 
 def default_table_path() -> Path:

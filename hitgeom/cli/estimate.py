@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -25,6 +24,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--signatures", nargs="+", metavar="NAME", help="signatures to combine (default: all eight)")
     parser.add_argument("--n-boot", type=int, default=1000, help="bootstrap resamples (default 1000)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--label-calibration", choices=("matched", "exact"), default="matched",
+                        help="for a label volume: compare it with the calibration rasterised and measured at its own "
+                             "resolution (matched, the default; computed once per resolution and cached) or with the "
+                             "exact calibration plus a voxelisation error (exact)")
+    parser.add_argument("--scheduler", help="Dask scheduler address for computing a matched calibration "
+                                            "(default: a local cluster)")
     parser.add_argument("--json", action="store_true", help="print estimate.json to stdout instead of the table")
     parser.add_argument("--no-figure", action="store_true", help="skip estimate.png")
     parser.add_argument("-o", "--output", help="output directory (default: estimate-STACKNAME/)")
@@ -33,9 +38,10 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from .. import data
     from .._atomic import atomic_path, write_text_atomic
+    from .._json import dumps
+    from ..measure import exclusions
     from ..estimate import estimate
     from ..measure.bootstrap import ESTIMATE_SIGNATURES
-    from ..estimate.systematics import label_systematics
 
     if args.example:
         if args.stack:
@@ -48,16 +54,21 @@ def run(args) -> int:
         raise ValueError(f"--n-boot {args.n_boot} is too few for a covariance: use at least 100")
     tissue, spacing, kind = load_tissue(args)
     names = tuple(args.signatures) if args.signatures else ESTIMATE_SIGNATURES
-    systematics = label_systematics(spacing) if kind == "labels" else None
     result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
-                      seed=args.seed, systematics=systematics)
+                      seed=args.seed, label_calibration=args.label_calibration, scheduler=args.scheduler,
+                      progress=not args.no_progress)
     record = result.to_dict()
     record["input"] = {"stack": str(args.stack), "kind": kind, "types": args.types,
                        "spacing_zyx": None if spacing is None else [float(v) for v in spacing],
-                       "cells": int(len(tissue.cells)), "systematics": systematics}
+                       "unit": tissue.unit, "l0": tissue.l0, "measurement": tissue.measurement,
+                       "cells": int(len(tissue.cells)),
+                       "systematics": None if result.systematics is None else
+                       dict(zip(result.signatures, map(float, result.systematics)))}
+    record["exclusions"] = exclusions(tissue)
+    record["quality"] = tissue.measurement.get("quality")
     out = Path(args.output) if args.output else Path(f"estimate-{Path(args.stack).name.split('.')[0]}")
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "estimate.json", json.dumps(record, indent=2, default=float))
+    write_text_atomic(out / "estimate.json", dumps(record))
     with atomic_path(out / "signatures.csv") as tmp:
         result.per_signature.to_csv(tmp, index=False)
     if not args.no_figure:
@@ -65,7 +76,7 @@ def run(args) -> int:
             result.figure(Path(str(tmp) + ".png"), title=Path(args.stack).name)
             Path(str(tmp) + ".png").replace(tmp)
     if args.json:
-        print(json.dumps(record, indent=2, default=float))
+        print(dumps(record))
         return 0
     s, s0 = result.sigma, result.s0
     print(f"hitgeom estimate: {args.stack}  ({kind}, {result.n_interface_cells} interface cells)")

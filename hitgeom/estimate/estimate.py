@@ -6,11 +6,14 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2 as chi2_dist
 
+from ..calibrate.label_path import Resolution, label_path_table, orientation_weights
 from ..calibrate.table import CalibrationTable, default_table_path
 from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
+from ..measure.signatures import A_MIN, exclusions, interface_cells, interface_normals
 from .model import CalibrationModel, from_u
 from .posterior import DETECTION_DCHI2, log_likelihood, summarize_1d
 from .result import EstimateResult
+from .systematics import label_systematics
 
 #: fewer interface cells than this give no estimate (the bootstrap and the rescaled
 #: calibration spread are meaningless on a handful of cells)
@@ -28,13 +31,23 @@ def load_calibration(calibration=None, names=ESTIMATE_SIGNATURES) -> Calibration
 
 
 def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ESTIMATE_SIGNATURES,
-             n_boot: int = 1000, seed: int = 0, systematics: dict | None = None) -> EstimateResult:
+             n_boot: int = 1000, seed: int = 0, systematics: dict | None = None, label_calibration: str = "matched",
+             scheduler=None, progress: bool = True) -> EstimateResult:
     """Estimate sigma (and s0) of a tissue by inverting the calibration curves.
+
+    A tissue measured on a label volume is compared with the calibration seen through the
+    same measurement: the calibration's snapshots rasterised at the tissue's own resolution
+    (voxels per l0 and z anisotropy, from ``tissue.spacing`` and ``tissue.l0``), smoothed as
+    the tissue was, and measured by the same code (:mod:`hitgeom.calibrate.label_path`; cached
+    per resolution, computed on Dask the first time). A resolution too coarse to resolve cells
+    is refused; one too coarse to resolve facets of ``A_MIN l0^2`` leaves the facet signatures
+    out, with a warning.
 
     Parameters
     ----------
     tissue : Tissue
-        From any source (:mod:`hitgeom.measure`); lengths are rescaled by its l0.
+        From any source (:mod:`hitgeom.measure`); every signature is dimensionless or in units
+        of its l0, so the unit of its lengths does not matter.
     calibration : path or CalibrationTable, optional
         Default: the table shipped with hitgeom.
     s0 : float, optional
@@ -47,7 +60,15 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     seed : int
     systematics : dict, optional
         Extra systematic standard deviation per signature (same units as the signature), added
-        in quadrature; e.g. the voxelisation error of a label volume.
+        in quadrature.
+    label_calibration : {"matched", "exact"}
+        For a tissue from a label volume: "matched" (default) compares it with the calibration
+        measured through the label path at its resolution; "exact" with the exact calibration,
+        adding the bundled voxelisation error (measured at 12 voxels per l0) in quadrature.
+    scheduler : str or distributed.Client, optional
+        Dask scheduler for a matched calibration not yet cached (default: a local cluster).
+    progress : bool
+        Progress bar while a matched calibration is computed.
 
     Returns
     -------
@@ -61,13 +82,26 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
         A tissue with too few interface cells, a table that is incomplete or lacks a signature.
     """
     names = tuple(signatures)
+    if label_calibration not in ("matched", "exact"):
+        raise ValueError(f"label_calibration must be 'matched' or 'exact'; got {label_calibration!r}")
+    quality = tissue.measurement.get("quality")
+    warnings = list(quality["warnings"]) if quality else []
+    resolution = None
+    if tissue.source == "labels" and tissue.spacing is not None:
+        resolution = Resolution.of(tissue)
+        resolution.check()
+        unresolved = _unresolved_facets(tissue, names)
+        if unresolved:
+            warnings.append(f"a voxel face ({_largest_face_l0sq(tissue):.3f} l0^2) is larger than the facet detection "
+                            f"threshold ({A_MIN:g} l0^2): {', '.join(unresolved)} cannot be measured at this "
+                            "resolution and are left out")
+            names = tuple(k for k in names if k not in unresolved)
     values, boots, counts = signature_samples(tissue, names=names, n_boot=n_boot, seed=seed)
     n_int = counts["n_interface_cells"]
     if n_int < MIN_INTERFACE_CELLS:
-        raise ValueError(f"only {n_int} interface cells (heterotypic contacts of unflagged cells): at least "
-                         f"{MIN_INTERFACE_CELLS} are needed for an estimate; image a larger part of the interface")
+        raise ValueError(f"too few interface cells for an estimate ({MIN_INTERFACE_CELLS} needed): "
+                         f"{exclusions(tissue)['reason']}; image a larger part of the interface")
     missing = [k for k in names if not np.isfinite(values[k])]
-    warnings = []
     if missing:
         if "s_bulk" in missing and s0 is None:
             warnings.append("no bulk cells: s0 is constrained only by the interface signatures")
@@ -75,11 +109,46 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
         names = tuple(k for k in names if k not in missing)
         values, boots = values[list(names)], boots[list(names)]
     table = load_calibration(calibration, names)
+    if resolution is not None and label_calibration == "matched":
+        if table.path is None:
+            raise ValueError("a label-volume tissue is compared with the calibration measured at its resolution, "
+                             "which needs the table's directory: pass calibration as a path")
+        rounded = resolution.rounded()
+        table = label_path_table(table, table.path, rounded, weights=orientation_weights(interface_normal_vectors(tissue),
+                                                                                      rounded),
+                                 scheduler=scheduler, progress=progress)
+    elif resolution is not None and systematics is None:
+        if resolution.smoothing:
+            raise ValueError("label_calibration='exact' adds voxelisation errors measured on unsmoothed labels: "
+                             "measure the stack with smoothing=0 (--smoothing 0), or use the matched calibration")
+        systematics = label_systematics(tissue.spacing)
     model = CalibrationModel.from_table(table, names)
     cov = np.cov(boots.to_numpy(float).T).reshape(len(names), len(names))
     syst = None if systematics is None else [float(systematics.get(k, 0.0)) for k in names]
     return infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
                  counts=counts)
+
+
+FACET_SIGNATURES = ("facet_fraction_below_min", "facet_mean_observable_area_l0")
+
+
+def _largest_face_l0sq(tissue) -> float:
+    dz, dy, dx = (float(v) for v in tissue.spacing)
+    return max(dy * dx, dz * dx, dz * dy) / tissue.l0**2
+
+
+def _unresolved_facets(tissue, names) -> list:
+    """The facet signatures a stack cannot measure: its largest voxel face exceeds A_MIN l0^2."""
+    if _largest_face_l0sq(tissue) <= A_MIN:
+        return []
+    return [k for k in names if k in FACET_SIGNATURES]
+
+
+def interface_normal_vectors(tissue) -> np.ndarray:
+    """(M, 3) local interface normals of the tissue's interface cells (NaN-free)."""
+    nrm = interface_normals(tissue)[["nx", "ny", "nz"]].to_numpy(float)
+    sel = interface_cells(tissue)["interface"].to_numpy() & np.isfinite(nrm).all(axis=1)
+    return nrm[sel]
 
 
 def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systematics=None, warnings=None,
@@ -195,7 +264,8 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
                      "n_runs": meta.get("n_runs"), "planned_runs": planned,
                      "replicated_points": int(model.replicated_points),
                      "s0_range": [float(model.s0[0]), float(model.s0[-1])],
-                     "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])]},
+                     "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])],
+                     "label_path": meta.get("label_path")},
         model=model, systematics=None if systematics is None else np.asarray(systematics, float))
 
 

@@ -9,6 +9,11 @@ import pandas as pd
 
 from .model import SIGMA_FLOOR
 
+#: consistency p-value below which a tissue is reported unlike the calibrated model rather than
+#: given a tension: 1 in 1000 of the model's own tissues would be (the held-out validation runs
+#: reach it in none of their estimates, docs/validation.md)
+UNLIKE_MODEL_P = 1e-3
+
 
 @dataclass
 class EstimateResult:
@@ -29,6 +34,7 @@ class EstimateResult:
         estimate (median, 68 % interval).
     consistency : dict
         chi2 of the best fit, its degrees of freedom, p-value, ``consistent`` (p >= 0.01).
+        Below p = :data:`UNLIKE_MODEL_P` the :attr:`verdict` is ``unlike_model``.
     warnings : list of str
     """
 
@@ -52,9 +58,24 @@ class EstimateResult:
     systematics: np.ndarray | None = None
 
     @property
+    def verdict(self) -> str:
+        """What the estimate says, in one word: ``unlike_model`` (the signatures disagree with
+        each other beyond what the model allows: consistency p < :data:`UNLIKE_MODEL_P`; no
+        tension is read off), ``below_detection`` or ``estimate``."""
+        if self.consistency["p_value"] < UNLIKE_MODEL_P:
+            return "unlike_model"
+        return "below_detection" if self.sigma["below_detection"] else "estimate"
+
+    @property
     def statement(self) -> str:
         """One sentence a biologist can quote."""
         s = self.sigma
+        if self.verdict == "unlike_model":
+            c = self.consistency
+            return (f"unlike the calibrated model: the signatures disagree with each other (chi2 = {c['chi2']:.0f} "
+                    f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no one tension of the model describes this "
+                    "tissue; read each signature's own estimate (the combined fit would be sigma = "
+                    f"{s['median']:.3g}, 95 %: {s['ci95'][0]:.3g}-{s['ci95'][1]:.3g})")
         if s["below_detection"]:
             return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension)"
         return (f"sigma = {s['median']:.3g} (68 %: {s['ci68'][0]:.3g}-{s['ci68'][1]:.3g}; "
@@ -66,7 +87,7 @@ class EstimateResult:
         per = {r["signature"]: {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
                                 for k, v in r.items() if k != "signature"}
                for r in self.per_signature.to_dict("records")}
-        return {"statement": self.statement, "sigma": self.sigma, "s0": self.s0,
+        return {"verdict": self.verdict, "statement": self.statement, "sigma": self.sigma, "s0": self.s0,
                 "units": {"sigma": "model energy per l0^2 (k_v = 1, unit mean cell volume)", "s0": "dimensionless",
                           "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
                 "n_interface_cells": self.n_interface_cells, "counts": self.counts,
