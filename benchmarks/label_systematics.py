@@ -34,7 +34,7 @@ def compare(state, voxels, z_factor):
     labels, spacing = data.rasterize(pts, box, voxels_per_l0=voxels, z_factor=z_factor)
     names = np.array(["A", "B"])[types]
     tmap = pd.Series(names, index=np.arange(1, len(pts) + 1))
-    lab = measure.from_labels(labels, spacing, types=tmap, progress=False)
+    lab = measure.from_labels(labels, spacing, types=tmap, smoothing=0, quality=False, progress=False)
     exact = measure.Tissue.from_tessellation(tessellate(pts, box), types)
     # the exact tissue on the label path's cells: flag what the label path flags
     flagged = lab.cells["cut"].to_numpy(bool) | lab.cells["background"].to_numpy(bool)

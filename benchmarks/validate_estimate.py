@@ -6,7 +6,8 @@ Usage:
 
 For every measured snapshot of every run in ``validation/work/*/snapshot_K.npz`` it estimates
 sigma on the exact tessellation and, for the last ``--label-snapshots`` snapshots of each run,
-on the label path (rasterised at 12 voxels per l0 with z spacing 2x, shifted a quarter box in z).
+on the label path (rasterised at 12 voxels per l0 with z spacing 2x, shifted a quarter box in z;
+``benchmarks/validate_realistic.py`` validates the label paths a real stack takes).
 Writes ``validation/estimates.csv`` and ``docs/validation_recovery.png``, and prints coverage of
 the 95 % intervals, the median relative error for sigma >= 0.3, the below-detection rate at
 sigma = 0 and the agreement of the label path with the exact path.
@@ -36,7 +37,6 @@ def _estimate_labels(state, table, voxels, z_factor):
 
     from hitgeom import data, measure
     from hitgeom.estimate import estimate
-    from hitgeom.estimate.systematics import label_systematics
 
     with np.load(state) as d:
         pts, types, box = d["positions"], d["types"].astype(int), d["box"]
@@ -44,7 +44,7 @@ def _estimate_labels(state, table, voxels, z_factor):
     labels, spacing = data.rasterize(pts, box, voxels_per_l0=voxels, z_factor=z_factor)
     tmap = pd.Series(np.array(["A", "B"])[types], index=np.arange(1, len(pts) + 1))
     tissue = measure.from_labels(labels, spacing, types=tmap, progress=False)
-    return estimate(tissue, calibration=table, systematics=label_systematics(spacing))
+    return estimate(tissue, calibration=table, progress=False)  # the calibration seen at its resolution
 
 
 def _row(res, **kw):
@@ -101,6 +101,8 @@ def figure(df, path):
         ax.set_ylabel("estimated sigma + 0.01 (median, 95 %)")
         ax.set_title(f"{name} path")
         ax.legend(fontsize=8)
+    for ax in axes[df.path.nunique():]:
+        ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -112,7 +114,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("validation")
     ap.add_argument("--calibration", default=None)
-    ap.add_argument("--label-snapshots", type=int, default=2)
+    ap.add_argument("--label-snapshots", type=int, default=0,
+                    help="also estimate the last K snapshots of each run on a periodic label stack (default 0: "
+                         "benchmarks/validate_realistic.py validates the label paths)")
     ap.add_argument("--voxels", type=float, default=12.0)
     ap.add_argument("--z-factor", type=float, default=2.0)
     args = ap.parse_args(argv)
@@ -137,9 +141,10 @@ def main(argv=None):
     both = df[df.path == "exact"].merge(df[df.path == "labels"], on=["run_id", "snapshot"], suffixes=("", "_lab"))
     overlap = (both.ci95_low <= both.ci95_high_lab) & (both.ci95_low_lab <= both.ci95_high)
     summary = report(df)
-    summary["labels_vs_exact"] = {"pairs": int(len(both)), "ci95_overlap": float(overlap.mean()),
-                                  "median_abs_log_ratio": float(np.median(np.abs(np.log((both.sigma_median_lab + 0.01)
-                                                                                        / (both.sigma_median + 0.01)))))}
+    if len(both):
+        summary["labels_vs_exact"] = {"pairs": int(len(both)), "ci95_overlap": float(overlap.mean()),
+                                      "median_abs_log_ratio": float(np.median(np.abs(np.log((both.sigma_median_lab + 0.01)
+                                                                                            / (both.sigma_median + 0.01)))))}
     print(json.dumps(summary, indent=2))
     (root / "validation_summary.json").write_text(json.dumps(summary, indent=2))
     figure(df, Path(__file__).resolve().parents[1] / "docs" / "validation_recovery.png")

@@ -51,6 +51,9 @@ LADDER_BASE, LADDER_STEPS = 12.0, 8
 Z_STEP = 0.25
 #: below this many voxels per l0 along any axis a cell is not resolved: no estimate
 MIN_VOXELS_PER_L0 = 2.0
+#: below this many along any axis cell shapes are coarse: the estimate warns that it is
+#: imprecise (6 voxels per l0 with z 3x, 2 in z: 95 % intervals ~18x wide, docs/validation.md)
+COARSE_VOXELS_PER_L0 = 3.0
 #: the field of view is centred this fraction of the box above the box centre along the
 #: bilayer's normal, so that both interfaces lie inside the stack
 SHIFT = 0.25
@@ -116,6 +119,11 @@ class Resolution:
                 f"the stack resolves a cell with {self.voxels_per_l0:.1f} voxels in x/y and "
                 f"{self.voxels_per_l0_z:.1f} in z per cell length l0: at least {MIN_VOXELS_PER_L0:g} "
                 "along every axis are needed to measure cell shapes; image at a finer resolution")
+
+    @property
+    def coarse(self) -> bool:
+        """Fewer than :data:`COARSE_VOXELS_PER_L0` voxels per l0 along some axis."""
+        return min(self.voxels_per_l0, self.voxels_per_l0_z) < COARSE_VOXELS_PER_L0
 
     def key(self) -> str:
         return f"v{self.voxels_per_l0:.3f}_z{self.z_factor:.2f}_s{self.smoothing}"

@@ -102,8 +102,10 @@ def load_tissue(args):
 def _label_tissue(args, types, interface):
     from .. import measure
     from ..measure.io import read_labels
+    from ..measure.labels import check_labels
 
     labels, spacing = read_labels(args.stack, dataset=args.dataset)
+    check_labels(labels)  # a float image is no segmentation, whatever its spacing
     if args.spacing is not None:
         given = np.array(args.spacing, float)
         if spacing is not None and not np.allclose(given, spacing, rtol=1e-3):

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2 as chi2_dist
 
-from ..calibrate.label_path import Resolution, label_path_table, orientation_weights
+from ..calibrate.label_path import COARSE_VOXELS_PER_L0, Resolution, label_path_table, orientation_weights
 from ..calibrate.table import CalibrationTable, default_table_path
 from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
 from ..measure.signatures import A_MIN, exclusions, interface_cells, interface_normals
@@ -41,7 +41,8 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     the tissue was, and measured by the same code (:mod:`hitgeom.calibrate.label_path`; cached
     per resolution, computed on Dask the first time). A resolution too coarse to resolve cells
     is refused; one too coarse to resolve facets of ``A_MIN l0^2`` leaves the facet signatures
-    out, with a warning.
+    out, with a warning, and so do rough boundaries (quality control) for the fraction of
+    facets below ``A_MIN``.
 
     Parameters
     ----------
@@ -89,13 +90,23 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     resolution = None
     if tissue.source == "labels" and tissue.spacing is not None:
         resolution = Resolution.of(tissue)
-        resolution.check()
+        resolution.rounded().check()  # the resolution the calibration is seen at
+        if resolution.coarse:
+            warnings.append(f"the stack resolves a cell with {resolution.voxels_per_l0:.1f} voxels in x/y and "
+                            f"{resolution.voxels_per_l0_z:.1f} in z per cell length: cell shapes are coarse and the "
+                            f"interval is wide (at least {COARSE_VOXELS_PER_L0:g} along every axis for a precise "
+                            "estimate)")
         unresolved = _unresolved_facets(tissue, names)
         if unresolved:
             warnings.append(f"a voxel face ({_largest_face_l0sq(tissue):.3f} l0^2) is larger than the facet detection "
                             f"threshold ({A_MIN:g} l0^2): {', '.join(unresolved)} cannot be measured at this "
                             "resolution and are left out")
             names = tuple(k for k in names if k not in unresolved)
+        if quality and quality.get("rough") and "facet_fraction_below_min" in names:
+            warnings.append(f"label boundaries are rough (roughness {quality['roughness']:.2f}): boundary noise makes "
+                            "small spurious contacts between cells, so facet_fraction_below_min cannot be measured "
+                            "and is left out")
+            names = tuple(k for k in names if k != "facet_fraction_below_min")
     values, boots, counts = signature_samples(tissue, names=names, n_boot=n_boot, seed=seed)
     n_int = counts["n_interface_cells"]
     if n_int < MIN_INTERFACE_CELLS:
@@ -103,6 +114,10 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
                          f"{exclusions(tissue)['reason']}; image a larger part of the interface")
     missing = [k for k in names if not np.isfinite(values[k])]
     if missing:
+        if {"s_boundary", "s_bulk"} & set(missing) and tissue.cells.get("flag_merged", pd.Series(False)).any():
+            warnings.append("the segmentation has merged cells (quality control): the contacts of their neighbours "
+                            "are not planar and their shape indices read low, so cells next to merged labels are "
+                            "left out of the shape index")
         if "s_bulk" in missing and s0 is None:
             warnings.append("no bulk cells: s0 is constrained only by the interface signatures")
         warnings.append(f"not measurable on this tissue, left out: {', '.join(missing)}")

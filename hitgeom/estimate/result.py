@@ -10,8 +10,9 @@ import pandas as pd
 from .model import SIGMA_FLOOR
 
 #: consistency p-value below which a tissue is reported unlike the calibrated model rather than
-#: given a tension: 1 in 1000 of the model's own tissues would be (the held-out validation runs
-#: reach it in none of their estimates, docs/validation.md)
+#: given a tension: 1 in 1000 of the model's own tissues would be; none of the 280 estimates of
+#: held-out model runs through the seven realistic label paths is (smallest p 0.009), while a
+#: tense sphere is (p ~ 1e-40; docs/validation.md)
 UNLIKE_MODEL_P = 1e-3
 
 

@@ -23,6 +23,19 @@ ESTIMATE_SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "elongation", "r
                        "facet_fraction_below_min", "facet_mean_observable_area_l0")
 
 
+#: fewest cells with a reliable surface (:func:`~hitgeom.measure.shape_index`) that give
+#: s_boundary or s_bulk, in number and as a fraction of the group: fewer leave the signature
+#: unmeasured (the cells left would be a few, and not a random few: those with no merged
+#: neighbour)
+MIN_SHAPE_CELLS = 10
+MIN_SHAPE_FRACTION = 0.5
+
+
+def representative(ok) -> bool:
+    """Whether the cells marked ``ok`` are enough, and enough of their group, to stand for it."""
+    return ok.sum() >= max(MIN_SHAPE_CELLS, MIN_SHAPE_FRACTION * len(ok))
+
+
 def _wmean(w, x):
     tot = w.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -63,7 +76,9 @@ def signature_samples(tissue: Tissue, *, names=ESTIMATE_SIGNATURES, n_boot: int 
     inter = np.flatnonzero(flags["interface"].to_numpy())
     bulk = np.flatnonzero(flags["bulk"].to_numpy())
     slot = pd.Series(np.arange(len(inter)), index=labels[inter])  # label -> interface column
-    s = sig.shape_index(tissue)["shape_index"].to_numpy()
+    si = sig.shape_index(tissue)
+    s = si["shape_index"].to_numpy()
+    ok_i, ok_b = si["surface_reliable"].to_numpy()[inter], si["surface_reliable"].to_numpy()[bulk]
     o = sig.orientation(tissue, normals=normals)
     r = sig.registry(tissue, normals=normals)
     h = sig.heights(tissue, normals=normals)
@@ -86,11 +101,12 @@ def signature_samples(tissue: Tissue, *, names=ESTIMATE_SIGNATURES, n_boot: int 
         return wi[:, slot.loc[table["label"].to_numpy()].to_numpy()], table[col].to_numpy(float)
 
     out = {}
+    nan = np.full(n_boot + 1, np.nan)
     for name in names:
         if name == "s_boundary":
-            out[name] = _wmean(wi, s[inter])
+            out[name] = _wmean(wi[:, ok_i], s[inter][ok_i]) if representative(ok_i) else nan
         elif name == "s_bulk":
-            out[name] = _wmean(wb, s[bulk])
+            out[name] = _wmean(wb[:, ok_b], s[bulk][ok_b]) if representative(ok_b) else nan
         elif name in ("nematic_order", "elongation", "mean_theta_deg"):
             col = {"nematic_order": "nematic", "elongation": "elongation", "mean_theta_deg": "theta_deg"}[name]
             out[name] = _wmean(*per_cell(o, col))

@@ -28,9 +28,13 @@ from .types import majority_types, resolve_types
 SLAB = 32
 #: default passes of the majority filter (:mod:`.smoothing`) before measuring
 SMOOTHING = 1
+#: label values are renumbered when the largest exceeds this many times the number of labels
+#: (plus 1024): the sums are sized by the largest label otherwise
+COMPACT_ABOVE = 4
 
 
-def _check_labels(labels) -> None:
+def check_labels(labels) -> None:
+    """Refuse, with a one-line message, what is not a 3D integer label volume."""
     dtype = np.dtype(labels.dtype)
     shape = tuple(labels.shape)
     if len(shape) != 3:
@@ -180,20 +184,21 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
     -------
     Tissue
     """
-    _check_labels(labels)
+    check_labels(labels)
     sp = _check_spacing(spacing)
     nz, ny, nx = labels.shape
-    # the largest label decides the table size: scan once
-    top = 0
-    low = 0
-    for _, _, block in _iter_slabs(labels, slab):
-        top = max(top, int(block.max()))
-        low = min(low, int(block.min()))
-    if low < 0:
-        raise ValueError(f"labels must be >= 0; found {low}")
-    if top == 0 or (top == background and low == background):
+    # the labels present decide the table size: scan once
+    values = np.unique(np.concatenate([np.unique(block) for _, _, block in _iter_slabs(labels, slab)]))
+    if values[0] < 0:
+        raise ValueError(f"labels must be >= 0; found {int(values[0])}")
+    if values[-1] == 0 or np.all(values == background):
         raise ValueError("the label volume holds no cell (it is all background)")
-    K = top + 1
+    # sparse label values (e.g. 2**40) are renumbered 0..n-1 for the sums, and back at the end
+    lut = values.astype(np.int64) if values[-1] >= COMPACT_ABOVE * len(values) + 1024 else None
+    bg_value = int(background)
+    if lut is not None:  # the background's index, or one that no voxel has
+        background = int(np.searchsorted(lut, bg_value)) if bg_value in lut else -1
+    K = len(lut) if lut is not None else int(values[-1]) + 1
     acc = _Accumulator(K)
     bar = None
     if progress:
@@ -201,6 +206,8 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
 
         bar = tqdm(total=nz, unit="slice", desc="measure", dynamic_ncols=True)
     for z0, z1, block in _iter_slabs(labels, slab, int(smoothing)):
+        if lut is not None:
+            block = np.searchsorted(lut, block)
         core = block[: z1 - z0]
         acc.voxels(core, z0)
         acc.faces(core[:, :, :-1], core[:, :, 1:], 2, (z0, 0, 0))
@@ -220,11 +227,11 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
     if bar is not None:
         bar.close()
     if hasattr(types, "shape") and len(getattr(types, "shape")) == 3:
-        types = majority_types(labels, types, K, slab)
-    measurement = {"smoothing": int(smoothing), "background": int(background), "shape_zyx": list(labels.shape)}
-    tissue = _tissue(acc, sp, background, types, interface_types, labels.shape, unit, measurement)
+        types = majority_types(labels, types, K, slab, lut=lut)
+    measurement = {"smoothing": int(smoothing), "background": bg_value, "shape_zyx": list(labels.shape)}
+    tissue = _tissue(acc, sp, background, types, interface_types, labels.shape, unit, measurement, lut)
     if quality:
-        tissue = with_quality(tissue, *segmentation_quality(labels, sp, background=background, slab=slab,
+        tissue = with_quality(tissue, *segmentation_quality(labels, sp, background=bg_value, slab=slab,
                                                              progress=progress), keep_flagged=keep_flagged)
     return tissue
 
@@ -248,7 +255,7 @@ def with_quality(tissue: Tissue, cells: pd.DataFrame, report: dict, *, keep_flag
     return replace(tissue, cells=table, measurement={**tissue.measurement, "quality": report})
 
 
-def _tissue(acc, sp, background, types, interface_types, shape, unit, measurement) -> Tissue:
+def _tissue(acc, sp, background, types, interface_types, shape, unit, measurement, lut=None) -> Tissue:
     K = acc.K
     present = np.flatnonzero(acc.n > 0)
     present = present[present != background]
@@ -299,7 +306,11 @@ def _tissue(acc, sp, background, types, interface_types, shape, unit, measuremen
     touches_bg[lo[bgpair]] = True
     touches_bg[hi[bgpair]] = True
 
-    labels_present = present
+    if lut is not None:  # back to the segmentation's own label values
+        lo, hi = lut[lo], lut[hi]
+        labels_present = lut[present]
+    else:
+        labels_present = present
     type_names = resolve_types(types, labels_present, shape=shape)
     cells = pd.DataFrame({
         "label": labels_present, "type": type_names,

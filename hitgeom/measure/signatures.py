@@ -78,10 +78,22 @@ def exclusions(tissue: Tissue) -> dict:
 
 
 def shape_index(tissue: Tissue) -> pd.DataFrame:
-    """Per cell shape index ``s = area / volume^(2/3)`` with the interface / bulk flags."""
+    """Per cell shape index ``s = area / volume^(2/3)`` with the interface / bulk flags and
+    ``surface_reliable``: False for a cell that touches a label flagged as merged cells, whose
+    contact with it is not planar (two facets or more) and reads ~3 % small in directional face
+    counts, so the cell's shape index reads low. s_boundary and s_bulk are means over the
+    interface and bulk cells with a reliable surface."""
     out = interface_cells(tissue)
     out["shape_index"] = (tissue.cells["area"].to_numpy(float)
                           / tissue.cells["volume"].to_numpy(float) ** (2.0 / 3.0))
+    reliable = np.ones(len(out), dtype=bool)
+    if "flag_merged" in tissue.cells.columns:
+        merged = tissue.cells["flag_merged"].to_numpy(bool)
+        if merged.any():
+            fi, fj = tissue.facet_index()
+            reliable[fi[merged[fj]]] = False
+            reliable[fj[merged[fi]]] = False
+    out["surface_reliable"] = reliable
     return out
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import signatures as sig
+from .bootstrap import representative
 from .tissue import Tissue
 
 
@@ -24,6 +25,14 @@ def _bootstrap(values, stat, n_boot, rng, level):
         return {"value": value, "ci_low": float("nan"), "ci_high": float("nan"), "n": int(n)}
     lo, hi = np.nanpercentile(boots, [50 * (1 - level), 50 * (1 + level)])
     return {"value": value, "ci_low": float(lo), "ci_high": float(hi), "n": int(n)}
+
+
+def _reliable_shape(s, group):
+    """Shape indices of the cells of ``group`` with a reliable surface, or none when they are
+    too few to stand for the group (as :func:`~.bootstrap.signature_samples` decides)."""
+    ok = s["surface_reliable"].to_numpy()[s[group].to_numpy()]
+    values = s["shape_index"].to_numpy()[s[group].to_numpy()]
+    return values[ok] if representative(ok) else values[:0]
 
 
 def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float = 0.95,
@@ -70,8 +79,8 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
         return float(np.mean(a[obs])) if obs.any() else float("nan")
 
     res = {
-        "s_boundary": _bootstrap(s["shape_index"].to_numpy()[s["interface"].to_numpy()], np.mean, n_boot, rng, level),
-        "s_bulk": _bootstrap(s["shape_index"].to_numpy()[s["bulk"].to_numpy()], np.mean, n_boot, rng, level),
+        "s_boundary": _bootstrap(_reliable_shape(s, "interface"), np.mean, n_boot, rng, level),
+        "s_bulk": _bootstrap(_reliable_shape(s, "bulk"), np.mean, n_boot, rng, level),
         "nematic_order": _bootstrap(o["nematic"].to_numpy(), np.mean, n_boot, rng, level),
         "mean_theta_deg": _bootstrap(o["theta_deg"].to_numpy(), np.mean, n_boot, rng, level),
         "elongation": _bootstrap(o["elongation"].to_numpy(), np.mean, n_boot, rng, level),

@@ -26,8 +26,11 @@ def read_type_csv(path) -> pd.Series:
     return pd.Series(df[cols["type"]].astype(str).to_numpy(), index=lab.astype(np.int64).to_numpy())
 
 
-def majority_types(labels, type_image, n_labels: int, slab: int = 32) -> pd.Series:
-    """Each label's most frequent value in a type image of the same shape (read slab by slab)."""
+def majority_types(labels, type_image, n_labels: int, slab: int = 32, *, lut=None) -> pd.Series:
+    """Each label's most frequent value in a type image of the same shape (read slab by slab).
+
+    ``lut`` (sorted label values) renumbers sparse labels to 0 .. n_labels - 1 for the count;
+    the result is indexed by the labels themselves either way."""
     if tuple(type_image.shape) != tuple(labels.shape):
         raise ValueError(f"the type image has shape {tuple(type_image.shape)}; the labels {tuple(labels.shape)}")
     values = set()
@@ -38,10 +41,12 @@ def majority_types(labels, type_image, n_labels: int, slab: int = 32) -> pd.Seri
     votes = np.zeros(n_labels * T)
     for z0 in range(0, labels.shape[0], slab):
         lab = np.asarray(labels[z0 : z0 + slab]).ravel().astype(np.int64)
+        if lut is not None:
+            lab = np.searchsorted(lut, lab)
         code = np.searchsorted(values, np.asarray(type_image[z0 : z0 + slab]).ravel())
         votes += np.bincount(lab * T + code, minlength=n_labels * T)
     best = votes.reshape(n_labels, T).argmax(axis=1)
-    return pd.Series([str(v) for v in values[best]], index=np.arange(n_labels))
+    return pd.Series([str(v) for v in values[best]], index=np.arange(n_labels) if lut is None else lut)
 
 
 def resolve_types(types, labels_present: np.ndarray, *, shape=None) -> np.ndarray:
@@ -60,8 +65,10 @@ def resolve_types(types, labels_present: np.ndarray, *, shape=None) -> np.ndarra
     missing = np.setdiff1d(labels_present, table.index.to_numpy())
     if missing.size:
         shown = ", ".join(str(int(v)) for v in missing[:5])
+        hint = ("; PlantSeg marks the background with label 1: give --background 1 (background=1)"
+                if 1 in missing else "")
         raise ValueError(
             f"{missing.size} label(s) have no type in the type map (e.g. {shown}): add them, or "
-            "set them to background in the segmentation"
+            f"set them to background in the segmentation{hint}"
         )
     return table.loc[labels_present].astype(str).to_numpy()

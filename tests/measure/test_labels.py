@@ -203,3 +203,20 @@ def test_heterotypic_contacts_of_a_simulated_flat_bilayer():
                if ok[i] and ok[j] and codes[i - 1] != codes[j - 1] and ref.get((i, j), 0) > 0.05]
         assert len(rel) > 40
         assert np.median(rel) < 0.08
+
+
+def test_sparse_label_values_are_measured_as_dense_ones():
+    """Labels of any size (here multiples of 2**40, as some tools write int64 ids) give the same
+    tissue as 1..N: the sums are sized by the labels present, not by the largest."""
+    _, _, _, labels, spacing, types = _stack(n=64, seed=1)
+    dense = measure.from_labels(labels, spacing, types=types)
+    big = labels.astype(np.int64) * 2**40
+    sparse = measure.from_labels(big, spacing, types={k * 2**40: v for k, v in types.items()})
+    np.testing.assert_array_equal(sparse.cells["label"], dense.cells["label"] * 2**40)
+    np.testing.assert_allclose(sparse.cells[["volume", "area", "x", "gzz"]], dense.cells[["volume", "area", "x", "gzz"]])
+    np.testing.assert_array_equal(sparse.facets["i"], dense.facets["i"] * 2**40)
+    np.testing.assert_allclose(sparse.facets["area"], dense.facets["area"])
+    np.testing.assert_array_equal(sparse.cells["flagged"], dense.cells["flagged"])
+    timg = np.where(np.isin(labels, [k for k, v in types.items() if v == "B"]), 2, 1)
+    by_image = measure.from_labels(big, spacing, types=timg)
+    assert (by_image.cells["type"].map({"1": "A", "2": "B"}).to_numpy() == dense.cells["type"].to_numpy()).all()

@@ -323,3 +323,38 @@ def test_bad_input_is_refused_with_a_reason():
         segmentation_quality(good * 0, (1, 1, 1))
     with pytest.raises(ValueError, match="fraction"):
         data.split_cells(good, 1.5)
+
+
+def test_neighbours_of_merged_cells_leave_the_shape_index():
+    """A merged label's contacts with its neighbours are not planar, and directional face counts
+    read them ~3 % small: the neighbours' shape indices read low (s_bulk -0.07 to -0.11 at 3 %
+    of same-type pairs merged). They are left out of s_boundary and s_bulk; with too few left,
+    the two signatures are not measured at all."""
+    from hitgeom import measure
+    from hitgeom.calibrate import default_table_path
+    from hitgeom.measure.bootstrap import signature_samples
+
+    with np.load(default_table_path() / "work" / "s0-5.600_sigma-1.7000_r0" / "snapshot_3.npz") as d:
+        pts, types, box = d["positions"], d["types"], d["box"]
+    labels, sp, cells = data.rasterize_view(pts, box, voxels_per_l0=10, z_factor=2,
+                                            centre=box / 2 + [0, 0, box[2] / 4])
+    tmap = {i + 1: "AB"[types[c]] for i, c in enumerate(cells)}
+    clean = measure.from_labels(labels, sp, types=tmap, unit="l0")
+    ref, boots, _ = signature_samples(clean, n_boot=200)
+    for fraction, measurable in ((0.002, True), (0.03, False)):
+        merged, _ = data.merge_cells(labels, fraction, types=tmap, seed=4)
+        t = measure.from_labels(merged, sp, types=tmap, unit="l0")
+        s = measure.shape_index(t)
+        flagged = t.cells["flag_merged"].to_numpy()
+        assert flagged.any()
+        fi, fj = t.facet_index()
+        touching = np.zeros(len(s), bool)
+        touching[fi[flagged[fj]]] = touching[fj[flagged[fi]]] = True
+        np.testing.assert_array_equal(s["surface_reliable"].to_numpy(), ~touching)
+        v = signature_samples(t, n_boot=1)[0]
+        if measurable:
+            assert abs(v["s_bulk"] - ref["s_bulk"]) < 3 * boots["s_bulk"].std()
+            assert abs(v["s_boundary"] - ref["s_boundary"]) < 3 * boots["s_boundary"].std()
+        else:
+            assert np.isnan(v["s_bulk"]) and np.isnan(v["s_boundary"])
+            assert np.isfinite(v["registry"]) and np.isfinite(v["elongation"])
