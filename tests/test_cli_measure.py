@@ -154,3 +154,28 @@ def test_quality_flags_reach_cells_csv_and_keep_flagged_keeps_them(tmp_path, cap
     assert not kept_cells["flagged"].any() and kept_cells["flag_merged"].sum() == cells["flag_merged"].sum()
     assert kept["_meta"]["n_interface_cells"] + kept["_meta"]["n_bulk_cells"] > \
         sig["_meta"]["n_interface_cells"] + sig["_meta"]["n_bulk_cells"]
+
+
+def test_outputs_are_strict_json_with_schema_and_hold_one_run(tmp_path, capsys):
+    """signatures.json is strict JSON (no bare NaN) and says what wrote it; a rerun into the same
+    directory leaves none of the earlier run's files behind; an unwritable output is refused
+    before the work."""
+    from hitgeom import __version__
+
+    stack, types, _ = _stack(tmp_path)
+    out = tmp_path / "out"
+    assert main(["measure", str(stack), "--types", str(types), "-o", str(out), "--n-boot", "20", "--no-progress"]) == 0
+    assert (out / "signatures.png").exists()
+
+    def refuse(name):
+        raise ValueError(f"bare {name} in strict JSON")
+
+    sig = json.loads((out / "signatures.json").read_text(), parse_constant=refuse)
+    assert sig["schema"] == "hitgeom.signatures/1" and sig["hitgeom_version"] == __version__
+    assert main(["measure", str(stack), "--types", str(types), "-o", str(out), "--n-boot", "20", "--no-progress",
+                 "--no-figure"]) == 0
+    assert not (out / "signatures.png").exists() and (out / "cells.csv").exists()
+    capsys.readouterr()
+    (tmp_path / "file").write_text("")
+    assert main(["measure", str(stack), "--types", str(types), "-o", str(tmp_path / "file")]) == 2
+    assert "not a directory" in capsys.readouterr().err

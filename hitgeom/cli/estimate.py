@@ -6,11 +6,15 @@ import sys
 from pathlib import Path
 
 from ._inputs import add_input_arguments, load_tissue
+from ._outputs import check_writable, remove_stale, stamp
 
 NAME = "estimate"
 HELP = ("Estimate the heterotypic interfacial tension sigma (and s0) of a segmented stack, mesh or simulated "
         "tissue by inverting the calibration curves; writes estimate.json and estimate.png.")
 
+#: what ``estimate`` writes, and the schema of estimate.json
+OUTPUTS = ("estimate.json", "signatures.csv", "estimate.png")
+SCHEMA = "hitgeom.estimate/1"
 #: the bundled example stack (a simulated bilayer at sigma = 0.8, s0 = 5.55; recipe in sim/example/)
 EXAMPLE = ("example_stack.ome.tif", "example_types.csv")
 
@@ -52,6 +56,7 @@ def run(args) -> int:
         raise ValueError("give a STACK to estimate (or --example for the bundled one)")
     if args.n_boot < 100:
         raise ValueError(f"--n-boot {args.n_boot} is too few for a covariance: use at least 100")
+    out = check_writable(args.output if args.output else f"estimate-{Path(args.stack).name.split('.')[0]}")
     tissue, spacing, kind = load_tissue(args)
     names = tuple(args.signatures) if args.signatures else ESTIMATE_SIGNATURES
     result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
@@ -66,17 +71,17 @@ def run(args) -> int:
                        dict(zip(result.signatures, map(float, result.systematics)))}
     record["exclusions"] = exclusions(tissue)
     record["quality"] = tissue.measurement.get("quality")
-    out = Path(args.output) if args.output else Path(f"estimate-{Path(args.stack).name.split('.')[0]}")
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "estimate.json", dumps(record))
+    write_text_atomic(out / "estimate.json", dumps(stamp(record, SCHEMA)))
     with atomic_path(out / "signatures.csv") as tmp:
         result.per_signature.to_csv(tmp, index=False)
     if not args.no_figure:
         with atomic_path(out / "estimate.png") as tmp:
             result.figure(Path(str(tmp) + ".png"), title=Path(args.stack).name)
             Path(str(tmp) + ".png").replace(tmp)
+    remove_stale(out, ["estimate.json", "signatures.csv"] + ([] if args.no_figure else ["estimate.png"]), OUTPUTS)
     if args.json:
-        print(dumps(record))
+        print(dumps(stamp(record, SCHEMA)))
         return 0
     s, s0 = result.sigma, result.s0
     print(f"hitgeom estimate: {args.stack}  ({kind}, {result.n_interface_cells} interface cells)")

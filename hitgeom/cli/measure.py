@@ -5,10 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._inputs import add_input_arguments, load_tissue
+from ._outputs import check_writable, remove_stale, stamp
 
 NAME = "measure"
 HELP = ("Measure the HIT signatures of a segmented 3D label volume (TIFF, HDF5, zarr, npy/npz), a "
         "multi-material surface mesh (VTK/VTU/VTP) or a folder of per-cell meshes (LABEL.ply/.obj/.stl).")
+
+
+#: what ``measure`` writes, and the schema of signatures.json
+OUTPUTS = ("signatures.json", "signatures.png", "cells.csv", "cells.parquet", "facets.csv", "facets.parquet",
+           "orientation.csv", "heterotypic_facets.csv", "registry.csv", "heights.csv")
+SCHEMA = "hitgeom.signatures/1"
 
 
 def add_arguments(parser) -> None:
@@ -31,13 +38,15 @@ def run(args) -> int:
             import pyarrow  # noqa: F401
         except ImportError:
             raise ValueError("--parquet needs pyarrow: pip install pyarrow") from None
+    out = check_writable(args.output)
     tissue, spacing, _ = load_tissue(args)
     a_min = A_MIN if args.a_min is None else args.a_min
     summary = measure.summary(tissue, n_boot=args.n_boot, a_min=a_min)
     summary["_meta"].update({"stack": str(args.stack),
                              "spacing_zyx": None if spacing is None else [float(v) for v in spacing]})
     tables = {
-        "cells": tissue.cells.merge(measure.shape_index(tissue)[["label", "interface", "bulk", "shape_index"]], on="label"),
+        "cells": tissue.cells.merge(measure.shape_index(tissue)[["label", "interface", "bulk", "shape_index",
+                                                                 "surface_reliable"]], on="label"),
         "facets": tissue.facets,
     }
     normals = measure.interface_normals(tissue)
@@ -46,16 +55,17 @@ def run(args) -> int:
              "registry": measure.registry(tissue, normals=normals),
              "heights": measure.heights(tissue, normals=normals)}
     # everything is computed: now write, each file atomically
-    out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
+    written = ["signatures.json"]
     for name, df in {**tables, **extra}.items():
         ext = "parquet" if args.parquet and name in tables else "csv"
+        written.append(f"{name}.{ext}")
         with atomic_path(out / f"{name}.{ext}") as tmp:
             if ext == "parquet":
                 df.to_parquet(tmp, index=False)
             else:
                 df.to_csv(tmp, index=False)
-    write_text_atomic(out / "signatures.json", dumps(summary))
+    write_text_atomic(out / "signatures.json", dumps(stamp(summary, SCHEMA)))
     if not args.no_figure:
         from ..measure.figure import signature_figure
 
@@ -64,6 +74,8 @@ def run(args) -> int:
                              extra["heights"], Path(str(tmp) + ".png"), title=Path(args.stack).name,
                              reason=measure.exclusions(tissue)["reason"])
             Path(str(tmp) + ".png").replace(tmp)
+        written.append("signatures.png")
+    remove_stale(out, written, OUTPUTS)
     short = {k: round(v["value"], 4) if v["value"] == v["value"] else None
              for k, v in summary.items() if not k.startswith("_")}
     print(dumps({"output": str(out), "cells": len(tissue.cells),

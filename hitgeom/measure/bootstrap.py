@@ -23,17 +23,18 @@ ESTIMATE_SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "elongation", "r
                        "facet_fraction_below_min", "facet_mean_observable_area_l0")
 
 
-#: fewest cells with a reliable surface (:func:`~hitgeom.measure.shape_index`) that give
-#: s_boundary or s_bulk, in number and as a fraction of the group: fewer leave the signature
-#: unmeasured (the cells left would be a few, and not a random few: those with no merged
-#: neighbour)
+#: when some cells have no reliable surface (:func:`~hitgeom.measure.shape_index`), the fewest
+#: of the others that give s_boundary or s_bulk, in number and as a fraction of the group:
+#: fewer leave the signature unmeasured (they would be a few, and not a random few: the cells
+#: with no merged neighbour)
 MIN_SHAPE_CELLS = 10
 MIN_SHAPE_FRACTION = 0.5
 
 
 def representative(ok) -> bool:
-    """Whether the cells marked ``ok`` are enough, and enough of their group, to stand for it."""
-    return ok.sum() >= max(MIN_SHAPE_CELLS, MIN_SHAPE_FRACTION * len(ok))
+    """Whether the cells marked ``ok`` stand for their group: all of it, or at least
+    ``MIN_SHAPE_CELLS`` and ``MIN_SHAPE_FRACTION`` of it."""
+    return bool(ok.all()) or ok.sum() >= max(MIN_SHAPE_CELLS, MIN_SHAPE_FRACTION * len(ok))
 
 
 def _wmean(w, x):

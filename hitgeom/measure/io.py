@@ -1,8 +1,9 @@
 """Reading segmented label volumes and their voxel spacing from files.
 
-Formats: TIFF (tifffile; spacing from OME or ImageJ metadata), HDF5 (PlantSeg's convention:
-dataset ``label`` or ``segmentation``, attribute ``element_size_um``), zarr / OME-Zarr, .npy and
-.npz (arrays ``labels`` and optionally ``spacing``). Arrays on disk (HDF5, zarr, .npy) are
+Formats: TIFF (tifffile; spacing from OME or ImageJ metadata, in their units), HDF5 (PlantSeg's
+convention: dataset ``label`` or ``segmentation``, attribute ``element_size_um``), zarr /
+OME-Zarr (the NGFF ``labels/NAME`` layout included), .npy (Cellpose's ``*_seg.npy`` too) and
+.npz (arrays ``labels`` and optionally ``spacing``). Spacing is returned in micrometres. Arrays on disk (HDF5, zarr, .npy) are
 returned lazily so that large volumes are read slab by slab.
 """
 
@@ -53,7 +54,11 @@ def _tiff(path: Path):
     import tifffile
 
     with tifffile.TiffFile(path) as tf:
-        arr = tf.asarray()
+        try:
+            arr = tf.asarray()
+        except Exception as exc:  # zlib.error, struct.error, ...: a truncated or corrupt file
+            raise ValueError(f"cannot decode {path.name} ({type(exc).__name__}: {exc}): the file is truncated "
+                             "or corrupt; copy or export it again") from None
         spacing = None
         if tf.is_ome and tf.ome_metadata:
             import re
@@ -158,6 +163,17 @@ def _zarr(path: Path, dataset):
     return arr, spacing
 
 
+def _cellpose(path: Path):
+    """The ``masks`` of a Cellpose ``*_seg.npy`` (a pickled dict: read only because the name
+    says it is Cellpose's; Cellpose records no voxel spacing)."""
+    d = np.load(path, allow_pickle=True)
+    if d.dtype == object and d.shape == ():
+        d = d.item()
+    if not isinstance(d, dict) or "masks" not in d:
+        raise ValueError(f"{path.name} is not a Cellpose segmentation (no 'masks' in it)")
+    return np.asarray(d["masks"])
+
+
 def read_labels(path, *, dataset: str | None = None):
     """Read a label volume and the voxel spacing stored with it.
 
@@ -179,6 +195,8 @@ def read_labels(path, *, dataset: str | None = None):
         if suffix == ".zarr":
             return _zarr(path, dataset)
         if suffix == ".npy":
+            if path.name.endswith("_seg.npy"):
+                return _cellpose(path), None
             return np.load(path, mmap_mode="r"), None
         if suffix == ".npz":
             with np.load(path) as d:

@@ -25,7 +25,7 @@ import pandas as pd
 from .tissue import Tissue
 from .types import resolve_types
 
-_LABEL_KEYS = (("BoundaryLabels",), ("label1", "label2"))
+_LABEL_KEYS = (("BoundaryLabels",), ("boundary_labels",), ("label1", "label2"))
 
 
 def _triangle_moments(owner, n_owner, v0, v1, v2, sign):
@@ -70,33 +70,68 @@ def _pick_types(type_names, interface_types):
     return tuple(str(t) for t in interface_types)
 
 
-def _read_surface(mesh, labels_key):
+def _read_mesh_file(path: Path):
+    """A meshio mesh from a file: meshio first, then pyvista (VTK's own reader: .vtp and legacy
+    POLYDATA .vtk, which meshio does not read), with a one-line error when neither can."""
+    import contextlib
+    import io
+
     import meshio
 
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            return meshio.read(path)
+    except (Exception, SystemExit) as exc:  # meshio raises many kinds, and exits on some files
+        first = exc
+    try:
+        import pyvista as pv
+    except ImportError:
+        raise ValueError(f"cannot read {path} as a mesh ({first}); pyvista reads more VTK files: "
+                         "pip install pyvista") from None
+    try:
+        grid = pv.read(path)
+        if hasattr(grid, "cast_to_unstructured_grid"):
+            grid = grid.cast_to_unstructured_grid()
+        return pv.to_meshio(grid)
+    except (Exception, SystemExit) as exc:
+        raise ValueError(f"cannot read {path} as a mesh: {exc}") from None
+
+
+def _read_surface(mesh, labels_key):
     if isinstance(mesh, (str, Path)):
         path = Path(mesh)
         if not path.exists():
             raise FileNotFoundError(f"no such mesh file: {path}")
-        try:
-            mesh = meshio.read(path)
-        except Exception as exc:  # meshio raises many kinds on bad files
-            raise ValueError(f"cannot read {path} as a mesh: {exc}") from None
-    tri_blocks = [i for i, blk in enumerate(mesh.cells) if blk.type == "triangle"]
+        mesh = _read_mesh_file(path)
+    # triangles, and quads (SurfaceNets writes quads) split in two along a diagonal
+    tri_blocks = [i for i, blk in enumerate(mesh.cells) if blk.type in ("triangle", "quad")]
     if not tri_blocks:
-        raise ValueError("the mesh has no triangles")
-    faces = np.concatenate([mesh.cells[i].data for i in tri_blocks])
+        raise ValueError("the mesh has no triangles or quads")
+
+    def split(i, a):
+        a = np.asarray(a)
+        if mesh.cells[i].type == "triangle":
+            return a
+        return np.concatenate([a, a])  # the second triangles of the quads follow the first ones
+
+    def triangles(i):
+        c = np.asarray(mesh.cells[i].data)
+        return c if mesh.cells[i].type == "triangle" else np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+
+    faces = np.concatenate([triangles(i) for i in tri_blocks])
     keys = [labels_key] if labels_key else None
     data = mesh.cell_data
     lab = None
     for ks in ([keys] if keys else _LABEL_KEYS):
         ks = tuple(ks) if not isinstance(ks, str) else (ks,)
         if all(k in data for k in ks):
-            parts = [np.concatenate([np.asarray(data[k][i]) for i in tri_blocks]) for k in ks]
+            parts = [np.concatenate([split(i, data[k][i]) for i in tri_blocks]) for k in ks]
             lab = parts[0].reshape(len(faces), -1) if len(ks) == 1 else np.stack([p.ravel() for p in parts], axis=1)
             break
     if lab is None or lab.shape[1] != 2:
         raise ValueError(
-            "the mesh's triangles carry no pair of labels: expected cell data 'BoundaryLabels' (n, 2) "
+            "the mesh's triangles carry no pair of labels: expected cell data 'BoundaryLabels' or "
+            "'boundary_labels' (n, 2) "
             f"or 'label1' and 'label2'; it has {', '.join(data) or 'none'}"
         )
     return np.asarray(mesh.points, float), faces.astype(np.int64), lab.astype(np.int64)

@@ -149,3 +149,27 @@ def test_unknown_unit_is_a_clear_error(tmp_path):
                                "PhysicalSizeY": 1, "PhysicalSizeX": 1})
     with pytest.raises(ValueError, match="'parsec'.*--spacing"):
         read_labels(p)
+
+
+def test_cellpose_seg_npy(tmp_path):
+    p = tmp_path / "img_seg.npy"
+    np.save(p, {"masks": LAB, "outlines": LAB * 0, "filename": "img.tif"}, allow_pickle=True)
+    arr, sp = read_labels(p)
+    np.testing.assert_array_equal(arr, LAB)
+    assert sp is None
+    np.save(tmp_path / "x_seg.npy", {"flows": 1}, allow_pickle=True)
+    with pytest.raises(ValueError, match="not a Cellpose segmentation"):
+        read_labels(tmp_path / "x_seg.npy")
+
+
+def test_truncated_compressed_tiff_is_a_clear_error(tmp_path):
+    import tifffile
+
+    p = tmp_path / "a.ome.tif"
+    big = np.random.default_rng(0).integers(0, 50000, (8, 64, 64)).astype(np.uint16)
+    tifffile.imwrite(p, big, ome=True, compression="zlib", metadata={"axes": "ZYX"})
+    data = p.read_bytes()
+    cut = tmp_path / "cut.ome.tif"
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    with pytest.raises(ValueError, match="truncated or corrupt"):
+        read_labels(cut)

@@ -105,3 +105,27 @@ def test_mesh_errors(tmp_path):
     open_box.faces = open_box.faces[:-1]
     with pytest.raises(ValueError, match="not closed"):
         from_cell_meshes({1: open_box}, types={1: "A"})
+
+
+@pytest.mark.parametrize("suffix", [".vtp", ".vtk"])
+def test_pyvista_surface_nets_as_vtp_and_legacy_vtk(tmp_path, suffix, capsys):
+    """What pyvista's SurfaceNets writes (quads, cell data ``boundary_labels``), saved as XML
+    .vtp or legacy POLYDATA .vtk (which meshio cannot read, and exits on): volumes are the
+    voxel volumes, and meshio's complaints do not reach the screen."""
+    pv = pytest.importorskip("pyvista")
+    from hitgeom import data
+
+    pts, box = data.random_points(27, seed=2)
+    lab, sp = data.rasterize(pts, box, voxels_per_l0=8)
+    lab = np.pad(lab, 1)
+    img = pv.ImageData(dimensions=lab.shape[::-1], spacing=sp[::-1])
+    img.point_data["labels"] = lab.ravel(order="C")
+    path = tmp_path / f"cells{suffix}"
+    img.contour_labels(boundary_style="all", smoothing=False).save(path)
+    types = {int(v): "AB"[int(v) % 2] for v in np.unique(lab) if v}
+    t = from_surface_mesh(path, types=types)
+    assert len(t.cells) == 27
+    np.testing.assert_allclose(t.cells["volume"], np.bincount(lab.ravel())[t.cells["label"]] * np.prod(sp),
+                               rtol=1e-9)
+    out = capsys.readouterr()
+    assert "Error" not in out.out + out.err
