@@ -56,14 +56,17 @@ def main(argv=None):
         np.save(cache, labels)
     types = {i + 1: "AB"[int(points[i, 2] > box[2] / 2)] for i in range(args.cells)}
     _, t_rp, m_rp = _measure(lambda: regionprops_table(labels, properties=("label", "area", "centroid", "inertia_tensor")))
-    tissue, t_h, m_h = _measure(lambda: measure.from_labels(labels, spacing, types=types))
     mb = labels.nbytes / 1e6
-    print(f"labels {labels.shape} uint32 ({mb:.0f} MB), {len(tissue.cells)} cells, {len(tissue.facets)} contacts")
+    print(f"labels {labels.shape} uint32 ({mb:.0f} MB)")
     print()
-    print("| volume | cells | regionprops_table (s) | from_labels (s) | time ratio | regionprops peak (MB) | from_labels peak (MB) | peak / volume bytes |")
-    print("|---|---|---|---|---|---|---|---|")
-    print(f"| {args.side}^3 uint32 | {len(tissue.cells)} | {t_rp:.2f} | {t_h:.2f} | {t_h / t_rp:.2f} | "
-          f"{m_rp / 1e6:.0f} | {m_h / 1e6:.0f} | {m_h / labels.nbytes:.2f} |")
+    print("| volume | cells | from_labels | regionprops_table (s) | from_labels (s) | time ratio | regionprops peak (MB) "
+          "| from_labels peak (MB) | peak / volume bytes |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, kw in (("measurement only (smoothing=0, quality=False)", {"smoothing": 0, "quality": False}),
+                     ("default (one smoothing pass, quality control)", {})):
+        tissue, t_h, m_h = _measure(lambda: measure.from_labels(labels, spacing, types=types, **kw))
+        print(f"| {args.side}^3 uint32 | {len(tissue.cells)} | {name} | {t_rp:.2f} | {t_h:.2f} | {t_h / t_rp:.2f} | "
+              f"{m_rp / 1e6:.0f} | {m_h / 1e6:.0f} | {m_h / labels.nbytes:.2f} |", flush=True)
 
 
 if __name__ == "__main__":
