@@ -204,6 +204,37 @@ def from_surface_mesh(mesh, *, types, background: int = 0, labels_key=None, inte
                   source="mesh")
 
 
+def _facing_triangles(tc, outward, owner, v0, v1, v2, distance):
+    """For every triangle, the cell of a triangle of another cell that faces it (normals within
+    ~25 degrees of opposite) with this triangle's centroid within ``distance`` of its plane and
+    inside it; -1 where none does. Exact for meshes of any fineness (two touching cubes of
+    two triangles a face), unlike a match of centroids."""
+    from scipy.spatial import cKDTree
+
+    other = np.full(len(tc), -1)
+    reach = float(np.max(np.linalg.norm(np.stack([v0, v1, v2]) - tc, axis=2))) + distance
+    pairs = cKDTree(tc).query_pairs(reach, output_type="ndarray")
+    if len(pairs) == 0:
+        return other
+    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    keep = (owner[a] != owner[b]) & (np.einsum("ij,ij->i", outward[a], outward[b]) < -0.9)
+    a, b = a[keep], b[keep]
+    height = np.einsum("ij,ij->i", tc[a] - v0[b], outward[b])
+    p = tc[a] - height[:, None] * outward[b]  # the centroid projected onto b's plane
+    e0, e1, e2 = v1[b] - v0[b], v2[b] - v0[b], p - v0[b]
+    d00, d01, d11 = (np.einsum("ij,ij->i", x, y) for x, y in ((e0, e0), (e0, e1), (e1, e1)))
+    d20, d21 = np.einsum("ij,ij->i", e2, e0), np.einsum("ij,ij->i", e2, e1)
+    den = np.where(np.abs(d00 * d11 - d01 * d01) > 0, d00 * d11 - d01 * d01, np.inf)
+    s, t = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+    tol = 1e-9
+    hit = (np.abs(height) < distance) & (s >= -tol) & (t >= -tol) & (s + t <= 1 + tol)
+    a, b = a[hit], b[hit]
+    first = np.unique(a, return_index=True)[1]
+    other[a[first]] = owner[b[first]]
+    return other
+
+
 def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None = None,
                      interface_types=None, unit: str = "um") -> Tissue:
     """A tissue from one closed triangle surface per cell.
@@ -245,17 +276,7 @@ def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None =
     outward = cross / np.maximum(2 * ta, 1e-300)[:, None] * np.where(vol[owner] >= 0, 1.0, -1.0)[:, None]
     if contact_distance is None:
         contact_distance = 0.05 * float(np.mean(vol)) ** (1 / 3)
-    k = min(8, len(tc))
-    d, j = cKDTree(tc).query(tc, k=k, distance_upper_bound=contact_distance)
-    other = np.full(len(tc), -1)
-    for col in range(k):  # nearest triangle of another cell (k is small: a loop over columns)
-        jj = j[:, col]
-        valid = np.isfinite(d[:, col]) & (other < 0)
-        jj = np.where(valid, jj, 0)
-        # a contact: another cell's triangle, close and facing this one
-        facing = np.einsum("ij,ij->i", outward, outward[jj]) < -0.9  # within ~25 degrees
-        hit = valid & (owner[jj] != owner) & facing
-        other[hit] = owner[jj[hit]]
+    other = _facing_triangles(tc, outward, owner, v0, v1, v2, contact_distance)
     matched = other >= 0
     unmatched_area = np.bincount(owner[~matched], weights=ta[~matched], minlength=n)
     touches_bg = unmatched_area > 0.05 * area
@@ -267,7 +288,8 @@ def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None =
     w = ta[matched]
     farea = np.bincount(inv, weights=w) / 2.0  # both cells' triangles were counted
     fc = np.stack([np.bincount(inv, weights=w * tc[matched, d]) for d in range(3)], axis=1) / (2 * farea[:, None])
-    fn = np.stack([np.bincount(inv, weights=w * unit_n[:, d]) for d in range(3)], axis=1)
+    fn = np.stack([np.bincount(inv, weights=w * unit_n[:, d], minlength=len(uk)) for d in range(3)],
+                  axis=1).astype(float).reshape(-1, 3)
     fn /= np.maximum(np.linalg.norm(fn, axis=1), 1e-300)[:, None]
     fi, fj = np.divmod(uk, n)
     cells = _cells_frame(labels, types, np.abs(vol), cen, gyr, area, touches_bg)

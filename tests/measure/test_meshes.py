@@ -129,3 +129,24 @@ def test_pyvista_surface_nets_as_vtp_and_legacy_vtk(tmp_path, suffix, capsys):
                                rtol=1e-9)
     out = capsys.readouterr()
     assert "Error" not in out.out + out.err
+
+
+def test_touching_cubes_of_two_triangles_a_face():
+    """Six unit cubes of 12 triangles each, in a 3 x 2 block: coarse meshes whose facing
+    triangles need not share centroids. Every shared face is one contact of area 1 with its
+    axis normal; every cube is exposed (touches background)."""
+    trimesh = pytest.importorskip("trimesh")
+    meshes, k = {}, 1
+    for i in range(3):
+        for j in range(2):
+            m = trimesh.creation.box(extents=(1, 1, 1))
+            m.apply_translation((i, j, 0))
+            meshes[k], k = m, k + 1
+    t = from_cell_meshes(meshes, types={k: "AB"[k % 2] for k in meshes})
+    np.testing.assert_allclose(t.cells["volume"], 1.0)
+    np.testing.assert_allclose(t.cells["area"], 6.0)
+    pairs = {(int(i), int(j)) for i, j in zip(t.facets["i"], t.facets["j"])}
+    assert pairs == {(1, 2), (1, 3), (2, 4), (3, 4), (3, 5), (4, 6), (5, 6)}
+    np.testing.assert_allclose(t.facets["area"], 1.0)
+    np.testing.assert_allclose(np.abs(t.facets[["nx", "ny", "nz"]]).max(axis=1), 1.0)
+    assert t.cells["background"].all()
