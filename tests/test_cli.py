@@ -35,3 +35,20 @@ def test_unknown_option_exit_2(capsys):
 def test_python_dash_m():
     out = subprocess.run([sys.executable, "-m", "hitgeom", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and __version__ in out.stdout
+
+
+def test_ctrl_c_inside_a_numba_kernel_is_an_interruption(monkeypatch, capsys):
+    """Ctrl-C while a numba kernel runs arrives as a SystemError whose context is the
+    KeyboardInterrupt: the command says "interrupted" and exits 130, without a traceback."""
+    from hitgeom.cli import simulate
+
+    def interrupted_kernel(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("CPUDispatcher(<function step>) returned a result with an exception set")
+
+    monkeypatch.setattr(simulate, "run", interrupted_kernel)
+    assert main(["simulate", "x.toml", "-o", "out"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err

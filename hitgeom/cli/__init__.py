@@ -59,3 +59,21 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"hitgeom {args.command}: interrupted", file=sys.stderr)
         return 130
+    except SystemError as exc:
+        # Ctrl-C while a numba kernel runs surfaces as "CPUDispatcher(...) returned a result with
+        # an exception set", the KeyboardInterrupt as its context: an interruption all the same
+        if _interrupted(exc):
+            print(f"hitgeom {args.command}: interrupted", file=sys.stderr)
+            return 130
+        raise
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is in the chain of ``exc``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -29,15 +30,21 @@ def frame_of(state):
 
 
 def append_frames(path, frames) -> None:
-    """Append frames to a GSD file (created if missing) and flush them to disk."""
+    """Append frames to a GSD file (created if missing), atomically: the frames go to a copy
+    that replaces the file, so a run killed while writing leaves the file as it was."""
+    import shutil
+
     import gsd.hoomd
 
     if not frames:
         return
-    mode = "a" if Path(path).exists() else "w"
-    with gsd.hoomd.open(str(path), mode) as traj:
-        for f in frames:
-            traj.append(f)
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        if path.exists():
+            shutil.copyfile(path, tmp)
+        with gsd.hoomd.open(str(tmp), "a" if path.exists() else "w") as traj:
+            for f in frames:
+                traj.append(f)
 
 
 def truncate_frames(path, keep: int) -> None:
@@ -47,10 +54,17 @@ def truncate_frames(path, keep: int) -> None:
     path = Path(path)
     if not path.exists():
         return
-    with gsd.hoomd.open(str(path), "r") as traj:
-        if len(traj) <= keep:
-            return
-        frames = [traj[i] for i in range(keep)]
+    try:
+        with gsd.hoomd.open(str(path), "r") as traj:
+            if len(traj) <= keep:
+                return
+            frames = [traj[i] for i in range(keep)]
+    except RuntimeError:  # "Corrupt GSD file": cut off by a kill while it was written in place
+        kept = path.with_name(path.stem + ".corrupt.gsd")
+        path.replace(kept)
+        warnings.warn(f"{path.name} was corrupt (cut off while being written); kept as {kept.name}, and the "
+                      "trajectory starts again from the checkpoint", stacklevel=2)
+        return
     with atomic_path(path) as tmp:
         with gsd.hoomd.open(str(tmp), "w") as out:
             for f in frames:

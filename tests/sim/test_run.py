@@ -88,3 +88,58 @@ def test_resume_keeps_the_columns_of_a_log_begun_by_an_older_version(tmp_path):
     assert "local_rebuilds" not in log.columns
     assert log["step"].tolist() == [0, 5, 10, 15, 20, 25, 30]
     assert log["retessellations"].notna().all()
+
+
+def test_resume_survives_a_trajectory_cut_off_while_written(tmp_path):
+    """A GSD file whose last bytes are cut off (a kill in the middle of an in-place append, as
+    older versions wrote) no longer stops --resume: it is kept aside, with a warning, and the
+    run finishes from its intact checkpoint with its state bit for bit."""
+    import gsd.hoomd
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    Simulation(P, a, progress=False).run()
+    Simulation(P, b, progress=False).run(until=20)
+    traj = b / "trajectory.gsd"
+    raw = traj.read_bytes()
+    traj.write_bytes(raw[: len(raw) - 40])
+    with pytest.warns(UserWarning, match="corrupt"):
+        Simulation(None, b, resume=True, progress=False).run()
+    assert (b / "trajectory.corrupt.gsd").exists()
+    fa, fb = _final(a), _final(b)
+    for k in fa:
+        np.testing.assert_array_equal(fa[k], fb[k])
+    with gsd.hoomd.open(str(traj)) as t:
+        assert len(t) == 2  # the frames written after the checkpoint: steps 20 and 30
+
+
+def test_frames_are_appended_atomically(tmp_path, monkeypatch):
+    """An append that fails half-way leaves the trajectory as it was."""
+    import gsd.hoomd
+
+    from hitgeom.sim import trajectory
+
+    d = tmp_path / "r"
+    Simulation(P, d, progress=False).run(until=10)
+    before = (d / "trajectory.gsd").read_bytes()
+
+    real_open = gsd.hoomd.open
+
+    class Broken:
+        def __init__(self, *a, **k):
+            self.inner = real_open(*a, **k)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.inner.close()
+
+        def append(self, frame):
+            self.inner.append(frame)
+            raise OSError("disk full")
+
+    frame = trajectory.frame_of(Simulation(None, d, resume=True, progress=False).state)
+    monkeypatch.setattr(gsd.hoomd, "open", Broken)
+    with pytest.raises(OSError, match="disk full"):
+        trajectory.append_frames(d / "trajectory.gsd", [frame])
+    assert (d / "trajectory.gsd").read_bytes() == before
