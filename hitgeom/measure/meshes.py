@@ -244,10 +244,10 @@ def from_cell_meshes(meshes: Mapping, *, types, contact_distance: float | None =
     meshes : mapping label -> trimesh.Trimesh or mesh file path
     types : mapping, Series or CSV path (label,type)
     contact_distance : float, optional
-        Triangles of two cells closer than this are in contact; default 0.05 l0.
+        A triangle is in contact with another cell when its centroid lies within this distance
+        of a facing triangle of that cell (projected inside it); default 0.05 l0.
     """
     import trimesh
-    from scipy.spatial import cKDTree
 
     labels, verts, owners = [], [], []
     for k, (label, m) in enumerate(sorted(meshes.items())):
