@@ -51,6 +51,10 @@ LADDER_BASE, LADDER_STEPS = 12.0, 8
 Z_STEP = 0.25
 #: below this many voxels per l0 along any axis a cell is not resolved: no estimate
 MIN_VOXELS_PER_L0 = 2.0
+#: above this many in-plane voxels per l0 a calibration not yet cached is not computed: the
+#: cost grows as the cube of the resolution (~10 minutes on 2 cores at 12), and a cell is
+#: measured as well after downsampling
+MAX_VOXELS_PER_L0 = 17.0
 #: below this many along any axis cell shapes are coarse: the estimate warns that it is
 #: imprecise (6 voxels per l0 with z 3x, 2 in z: 95 % intervals ~18x wide, docs/validation.md)
 COARSE_VOXELS_PER_L0 = 3.0
@@ -222,6 +226,17 @@ def _measure_run(table_dir: str, run_id: str, resolution: Resolution, out: str) 
     return out
 
 
+def _cache_root(table, table_dir: Path, resolution: Resolution, cache) -> Path:
+    sub = f"label_path/v{LABEL_PATH_FORMAT}/{table_fingerprint(table)}/{resolution.key()}"
+    shipped = Path(table_dir) / sub
+    return shipped if (shipped / "complete").exists() else Path(cache or cache_dir()) / sub
+
+
+def is_cached(table: CalibrationTable, table_dir, resolution: Resolution, *, cache=None) -> bool:
+    """Whether the label-path calibration at ``resolution`` is computed already (shipped or cached)."""
+    return (_cache_root(table, table_dir, resolution, cache) / "complete").exists()
+
+
 def label_path_snapshots(table: CalibrationTable, table_dir, resolution: Resolution, *, scheduler=None,
                          n_workers: int | None = None, progress: bool = True, cache=None) -> pd.DataFrame:
     """The calibration snapshots measured through the label path at ``resolution``.
@@ -252,9 +267,7 @@ def label_path_snapshots(table: CalibrationTable, table_dir, resolution: Resolut
         When the table keeps no snapshot states to rasterise.
     """
     table_dir = Path(table_dir)
-    sub = f"label_path/v{LABEL_PATH_FORMAT}/{table_fingerprint(table)}/{resolution.key()}"
-    shipped = table_dir / sub
-    root = shipped if (shipped / "complete").exists() else Path(cache or cache_dir()) / sub
+    root = _cache_root(table, table_dir, resolution, cache)
     run_ids = table.runs["run_id"].tolist()
     missing = [r for r in run_ids if not _snapshot_files(table_dir, r)]
     if missing:

@@ -32,6 +32,9 @@ def add_input_arguments(parser, *, types_required: bool = False, stack_optional:
     parser.add_argument("--smoothing", type=int, default=SMOOTHING, metavar="PASSES",
                         help=f"passes of the majority filter that denoises label boundaries before measuring "
                              f"(default {SMOOTHING}; 0 measures the labels as they are)")
+    parser.add_argument("--downsample", type=int, nargs="+", metavar="K",
+                        help="measure every K-th voxel (one K for all axes, or KZ KY KX): for stacks much finer "
+                             "than a cell needs (more than ~16 voxels per cell length)")
     parser.add_argument("--keep-flagged", action="store_true",
                         help="keep the cells that quality control flags (in pieces, merged, split, background-like) "
                              "in the statistics; by default they are left out")
@@ -121,8 +124,19 @@ def _label_tissue(args, types, interface):
         types, _ = read_labels(types)
     tissue = measure.from_labels(labels, spacing, types=types, background=args.background,
                                  interface_types=interface, smoothing=args.smoothing, keep_flagged=args.keep_flagged,
-                                 progress=not args.no_progress)
+                                 downsample=_steps(args.downsample), progress=not args.no_progress)
     return tissue, spacing
+
+
+def _steps(values):
+    """--downsample K or KZ KY KX as strides (z, y, x), or None."""
+    if not values:
+        return None
+    if len(values) not in (1, 3):
+        raise ValueError(f"--downsample takes one K or three (KZ KY KX); got {len(values)} numbers")
+    if min(values) < 1:
+        raise ValueError(f"--downsample {' '.join(map(str, values))}: strides are whole numbers >= 1")
+    return tuple(values) * 3 if len(values) == 1 else tuple(values)
 
 
 def _mesh_tissue(stack: Path, types, interface, background):

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2 as chi2_dist
 
-from ..calibrate.label_path import COARSE_VOXELS_PER_L0, Resolution, label_path_table, orientation_weights
+from ..calibrate.label_path import (COARSE_VOXELS_PER_L0, MAX_VOXELS_PER_L0, Resolution, is_cached,
+                                    label_path_table, orientation_weights)
 from ..calibrate.table import CalibrationTable, default_table_path
 from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
 from ..measure.signatures import A_MIN, exclusions, interface_cells, interface_normals
@@ -91,6 +92,8 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     if tissue.source == "labels" and tissue.spacing is not None:
         resolution = Resolution.of(tissue)
         resolution.rounded().check()  # the resolution the calibration is seen at
+        if label_calibration == "matched":
+            _refuse_too_fine(resolution, load_calibration(calibration))
         if resolution.coarse:
             warnings.append(f"the stack resolves a cell with {resolution.voxels_per_l0:.1f} voxels in x/y and "
                             f"{resolution.voxels_per_l0_z:.1f} in z per cell length: cell shapes are coarse and the "
@@ -145,6 +148,20 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
 
 
 FACET_SIGNATURES = ("facet_fraction_below_min", "facet_mean_observable_area_l0")
+
+
+def _refuse_too_fine(resolution, table) -> None:
+    """A stack far finer than a cell needs, whose calibration is not computed yet, is refused with
+    the downsampling that brings it to ~12 voxels per l0 (its calibration would take hours)."""
+    rounded = resolution.rounded()
+    if rounded.voxels_per_l0 <= MAX_VOXELS_PER_L0 or table.path is None or is_cached(table, table.path, rounded):
+        return
+    k = int(np.ceil(resolution.voxels_per_l0 / 12.0))
+    kz = max(1, int(np.ceil(resolution.voxels_per_l0_z / 12.0)))
+    raise ValueError(
+        f"the stack resolves a cell with {resolution.voxels_per_l0:.0f} voxels per l0 in x/y, finer than a cell's "
+        f"shape needs (its calibration would take hours): measure it downsampled, downsample=({kz}, {k}, {k}) "
+        f"(--downsample {kz} {k} {k})")
 
 
 def _largest_face_l0sq(tissue) -> float:

@@ -140,9 +140,36 @@ def _iter_slabs(labels, slab, smoothing=0):
         yield z0, z1, block
 
 
+class Downsampled:
+    """Every ``steps``-th voxel of a (Z, Y, X) array, read lazily slab by slab: a label volume
+    at a coarser resolution (nearest-voxel sampling, which keeps labels labels).
+
+    Parameters
+    ----------
+    array : (Z, Y, X) array-like (numpy, zarr, h5py)
+    steps : int or (3,) int
+        Stride along z, y, x.
+    """
+
+    def __init__(self, array, steps):
+        st = np.broadcast_to(np.asarray(steps, dtype=np.int64), (3,))
+        if np.any(st < 1):
+            raise ValueError(f"downsampling steps must be whole numbers >= 1; got {np.asarray(steps).tolist()}")
+        self.array, self.steps = array, tuple(int(v) for v in st)
+        self.shape = tuple(-(-n // k) for n, k in zip(array.shape, self.steps))
+        self.dtype = array.dtype
+
+    def __getitem__(self, key):
+        if not isinstance(key, slice) or key.step not in (None, 1):
+            raise TypeError("a Downsampled volume is read in z slabs: volume[z0:z1]")
+        z0, z1, _ = key.indices(self.shape[0])
+        kz, ky, kx = self.steps
+        return np.asarray(self.array[z0 * kz : z1 * kz : kz, ::ky, ::kx])
+
+
 def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0, interface_types=None,
-                smoothing: int = SMOOTHING, quality: bool = True, keep_flagged: bool = False, slab: int = SLAB,
-                progress: bool = False) -> Tissue:
+                smoothing: int = SMOOTHING, quality: bool = True, keep_flagged: bool = False, downsample=None,
+                slab: int = SLAB, progress: bool = False) -> Tissue:
     """Measure the cells and contacts of a 3D label volume.
 
     Parameters
@@ -175,6 +202,10 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
         left out of every statistic.
     keep_flagged : bool
         Keep flagged cells in the statistics (the flags are still reported).
+    downsample : int or (3,) int, optional
+        Measure every k-th voxel along z, y, x (:class:`Downsampled`; a type image is sampled
+        alike): a stack much finer than a cell needs (more than ~16 voxels per l0) is measured
+        faster, and its calibration is computed at the coarser resolution.
     slab : int
         Z slices read at a time.
     progress : bool
@@ -186,6 +217,11 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
     """
     check_labels(labels)
     sp = _check_spacing(spacing)
+    if downsample is not None:
+        labels = Downsampled(labels, downsample)
+        sp = sp * np.asarray(labels.steps, float)
+        if hasattr(types, "shape") and len(getattr(types, "shape")) == 3:
+            types = Downsampled(types, downsample)
     nz, ny, nx = labels.shape
     # the labels present decide the table size: scan once
     values = np.unique(np.concatenate([np.unique(block) for _, _, block in _iter_slabs(labels, slab)]))
@@ -228,7 +264,8 @@ def from_labels(labels, spacing, *, types, unit: str = "um", background: int = 0
         bar.close()
     if hasattr(types, "shape") and len(getattr(types, "shape")) == 3:
         types = majority_types(labels, types, K, slab, lut=lut)
-    measurement = {"smoothing": int(smoothing), "background": bg_value, "shape_zyx": list(labels.shape)}
+    measurement = {"smoothing": int(smoothing), "background": bg_value, "shape_zyx": list(labels.shape),
+                   "downsample": list(labels.steps) if isinstance(labels, Downsampled) else [1, 1, 1]}
     tissue = _tissue(acc, sp, background, types, interface_types, labels.shape, unit, measurement, lut)
     if quality:
         tissue = with_quality(tissue, *segmentation_quality(labels, sp, background=bg_value, slab=slab,

@@ -152,3 +152,17 @@ def test_the_estimate_of_a_stack_does_not_depend_on_its_unit():
         assert b.sigma[key] == pytest.approx(a.sigma[key], rel=1e-9)
     assert b.sigma["ci95"] == pytest.approx(a.sigma["ci95"], rel=1e-9)
     assert b.s0["map"] == pytest.approx(a.s0["map"], rel=1e-12)
+
+
+def test_a_stack_far_finer_than_a_cell_is_refused_with_the_downsampling(tmp_path):
+    """24 voxels per l0: the calibration would take hours; the estimate says which downsampling
+    brings the stack to ~12 (and does not start computing)."""
+    from hitgeom.estimate import estimate
+
+    with np.load(default_table_path() / "work" / "s0-5.500_sigma-0.6000_r0" / "snapshot_3.npz") as d:
+        pts, types, box = d["positions"], d["types"], d["box"]
+    labels, sp, cells = data.rasterize_view(pts, box, voxels_per_l0=24, z_factor=2, shape=(48, 96, 96))
+    tmap = {i + 1: "AB"[types[c]] for i, c in enumerate(cells)}
+    tissue = measure.from_labels(labels, sp * 7.3, types=tmap, quality=False)
+    with pytest.raises(ValueError, match=r"--downsample 1 2 2"):
+        estimate(tissue, progress=False)

@@ -220,3 +220,16 @@ def test_sparse_label_values_are_measured_as_dense_ones():
     timg = np.where(np.isin(labels, [k for k, v in types.items() if v == "B"]), 2, 1)
     by_image = measure.from_labels(big, spacing, types=timg)
     assert (by_image.cells["type"].map({"1": "A", "2": "B"}).to_numpy() == dense.cells["type"].to_numpy()).all()
+
+
+def test_downsampled_measurement_is_the_strided_volume():
+    """downsample=k measures every k-th voxel (lazily, slab by slab) at k times the spacing:
+    the same tissue as the strided array, its resolution recorded."""
+    _, _, _, labels, spacing, types = _stack(n=64, seed=1)
+    a = measure.from_labels(labels[::2, ::3, ::3], spacing * [2, 3, 3], types=types, slab=7)
+    b = measure.from_labels(labels, spacing, types=types, downsample=(2, 3, 3), slab=7)
+    np.testing.assert_allclose(b.cells[["volume", "area", "x", "gzz"]], a.cells[["volume", "area", "x", "gzz"]])
+    np.testing.assert_allclose(b.spacing, spacing * [2, 3, 3])
+    assert b.measurement["downsample"] == [2, 3, 3]
+    with pytest.raises(ValueError, match=">= 1"):
+        measure.from_labels(labels, spacing, types=types, downsample=0)
