@@ -92,8 +92,6 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     if tissue.source == "labels" and tissue.spacing is not None:
         resolution = Resolution.of(tissue)
         resolution.rounded().check()  # the resolution the calibration is seen at
-        if label_calibration == "matched":
-            _refuse_too_fine(resolution, load_calibration(calibration))
         if resolution.coarse:
             warnings.append(f"the stack resolves a cell with {resolution.voxels_per_l0:.1f} voxels in x/y and "
                             f"{resolution.voxels_per_l0_z:.1f} in z per cell length: cell shapes are coarse and the "
@@ -115,6 +113,8 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     if n_int < MIN_INTERFACE_CELLS:
         raise ValueError(f"too few interface cells for an estimate ({MIN_INTERFACE_CELLS} needed): "
                          f"{exclusions(tissue)['reason']}; image a larger part of the interface")
+    if resolution is not None and label_calibration == "matched":
+        _refuse_too_fine(resolution, load_calibration(calibration))
     missing = [k for k in names if not np.isfinite(values[k])]
     if missing:
         if {"s_boundary", "s_bulk"} & set(missing) and tissue.cells.get("flag_merged", pd.Series(False)).any():

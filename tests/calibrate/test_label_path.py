@@ -161,7 +161,8 @@ def test_a_stack_far_finer_than_a_cell_is_refused_with_the_downsampling(tmp_path
 
     with np.load(default_table_path() / "work" / "s0-5.500_sigma-0.6000_r0" / "snapshot_3.npz") as d:
         pts, types, box = d["positions"], d["types"], d["box"]
-    labels, sp, cells = data.rasterize_view(pts, box, voxels_per_l0=24, z_factor=2, shape=(48, 96, 96))
+    labels, sp, cells = data.rasterize_view(pts, box, voxels_per_l0=24, z_factor=2,
+                                            centre=box / 2 + [0, 0, box[2] / 4])
     tmap = {i + 1: "AB"[types[c]] for i, c in enumerate(cells)}
     tissue = measure.from_labels(labels, sp * 7.3, types=tmap, quality=False)
     with pytest.raises(ValueError, match=r"--downsample 1 2 2"):
