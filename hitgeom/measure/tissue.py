@@ -86,9 +86,9 @@ class Tissue:
         The mean is over the cells that are whole: cells cut by the image border (whose
         measured volume is a part of the cell's) and cells flagged by quality control are left
         out, unless fewer than :data:`MIN_L0_CELLS` cells remain, when every cell counts.
-        (Large cells are cut more often than small ones, but on crops of Poisson-Voronoi
-        tissues, whose cell volumes vary most, the mean of the whole cells is within 0.5 % of
-        the true l0: docs/measure.md.)
+        (Large cells are cut more often than small ones, but on 75 % and 50 % crops of twelve
+        Poisson-Voronoi tissues, whose cell volumes vary most, the whole cells' l0 is off by
+        -0.06 % and -0.5 % on average, standard errors 0.55 % and 1.0 %: docs/measure.md.)
         """
         c = self.cells
         v = c["volume"].to_numpy(float)

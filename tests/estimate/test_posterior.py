@@ -149,3 +149,20 @@ def test_interpolation_error_counts_a_bend_along_s0():
     assert m.interp_sd[k] > base[k] + 0.01
     others = [j for j in range(len(syn.NAMES)) if j != k]
     np.testing.assert_allclose(m.interp_sd[others], base[others])
+
+
+def test_the_verdict_says_estimate_below_detection_or_unlike_model(model):
+    """Signatures drawn from the model itself give a tension (or "below detection" at sigma = 0)
+    and practically never "unlike_model" (p < 1e-3 in 1 of 1000 by construction); signatures
+    that contradict each other get "unlike_model", and the headline quotes no tension."""
+    from hitgeom.estimate import UNLIKE_MODEL_P
+
+    rng = np.random.default_rng(11)
+    verdicts = [infer(model, *syn.draw(rng, 5.5, sg, 250), 250).verdict for sg in (0.0, 1.2) for _ in range(15)]
+    assert verdicts[:15].count("below_detection") >= 13 and verdicts[15:].count("estimate") >= 14
+    assert "unlike_model" not in verdicts
+    m = np.array([5.5, 0.55, 0.1, 0.12])  # 'a' says high tension, 'b' and 'c' none
+    r = infer(model, m, np.diag([0.02, 0.01, 0.01, 0.002]) ** 2, 250)
+    assert r.consistency["p_value"] < UNLIKE_MODEL_P
+    assert r.verdict == "unlike_model" and r.to_dict()["verdict"] == "unlike_model"
+    assert r.statement.startswith("unlike the calibrated model") and "sigma =" not in r.statement.split("(")[0]
