@@ -40,7 +40,10 @@ def main(argv=None):
     ap.add_argument("--cache", default="/tmp")
     args = ap.parse_args(argv)
 
-    from skimage.measure import regionprops_table
+    try:
+        from skimage.measure import regionprops_table
+    except ImportError:
+        raise SystemExit("bench_measure.py compares with scikit-image: pip install '.[bench]'") from None
 
     from hitgeom import data, measure
 

@@ -29,7 +29,10 @@ def main(argv=None):
     ap.add_argument("--freud-threads", type=int, default=0)
     args = ap.parse_args(argv)
 
-    import freud
+    try:
+        import freud
+    except ImportError:
+        raise SystemExit("bench_step.py compares with freud: pip install '.[bench]'") from None
 
     from hitgeom.geometry.kinetic import KineticTriangulation
     from hitgeom.sim import SimParams, State, step

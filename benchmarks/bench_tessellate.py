@@ -37,7 +37,10 @@ def main(argv=None):
     if args.quick:
         args.sizes, args.seeds = [512], 1
 
-    import freud
+    try:
+        import freud
+    except ImportError:
+        raise SystemExit("bench_tessellate.py compares with freud: pip install '.[bench]'") from None
     import numba
     import scipy
 

@@ -26,3 +26,12 @@ def _private_cache(tmp_path_factory):
         os.environ.pop("HITGEOM_CACHE", None)
     else:
         os.environ["HITGEOM_CACHE"] = old
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _compiled_kernels():
+    """A cold numba cache (a fresh install) is compiled once, silently, before the tests: the
+    commands' stderr then holds what the commands say, not the one-time compile line."""
+    from hitgeom.cli.warmup import ensure_compiled
+
+    ensure_compiled(quiet=True)

@@ -51,7 +51,7 @@ def test_estimate_a_simulated_tissue_writes_json_and_figure(table, tmp_path, cap
     assert (out / "estimate.png").stat().st_size > 10_000 and (out / "signatures.csv").exists()
     # --json prints the same record
     assert main(["estimate", str(snap), "--calibration", str(table), "-o", str(out), "--json", "--no-figure",
-                 "--n-boot", "200"]) == 0
+                 "--n-boot", "200", "--overwrite"]) == 0
     assert json.loads(capsys.readouterr().out)["sigma"] == rec["sigma"]
 
 
@@ -111,6 +111,11 @@ def test_a_table_of_another_format_or_too_few_interface_cells_exit_2(table, tmp_
     np.savez(tmp_path / "small.npz", positions=pts, types=types, box=box)
     assert main(["estimate", str(tmp_path / "small.npz"), "--calibration", str(table), "-o", str(tmp_path / "e")]) == 2
     assert "interface cells" in capsys.readouterr().err
+    # ... and the answer is recorded: verdict too_few_cells, no sigma, the cells counted
+    rec = json.loads((tmp_path / "e" / "estimate.json").read_text())
+    assert rec["verdict"] == "too_few_cells" and rec["sigma"] is None
+    assert rec["n_interface_cells"] < rec["needed_interface_cells"] == 20
+    assert rec["input"]["stack"].endswith("small.npz") and rec["schema"] == "hitgeom.estimate/1"
 
 
 def test_export_a_snapshot_for_paraview(table, tmp_path, capsys):

@@ -173,7 +173,7 @@ def test_outputs_are_strict_json_with_schema_and_hold_one_run(tmp_path, capsys):
     sig = json.loads((out / "signatures.json").read_text(), parse_constant=refuse)
     assert sig["schema"] == "hitgeom.signatures/1" and sig["hitgeom_version"] == __version__
     assert main(["measure", str(stack), "--types", str(types), "-o", str(out), "--n-boot", "20", "--no-progress",
-                 "--no-figure"]) == 0
+                 "--no-figure", "--overwrite"]) == 0
     assert not (out / "signatures.png").exists() and (out / "cells.csv").exists()
     capsys.readouterr()
     (tmp_path / "file").write_text("")

@@ -4,7 +4,7 @@ Each subcommand is one module in this package exposing ``NAME``, ``HELP``, ``add
 and ``run(args) -> int``; adding a command means adding a module and listing it in
 :data:`COMMANDS`. The CLI is a thin layer: parse, call the public API, write files. Bad input
 raises ``ValueError`` (or ``OSError`` for files) in the API; here it becomes a one-line message on
-stderr and exit code 2.
+stderr and exit code 2. Every subcommand takes ``--quiet`` and ``--verbose`` (:mod:`._console`).
 """
 
 from __future__ import annotations
@@ -13,12 +13,14 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 
 from .._version import __version__
+from ._console import common_parser
 
 #: subcommand modules, in the order ``hitgeom --help`` lists them
 COMMANDS = ("info", "estimate", "measure", "simulate", "minimize", "calibrate", "rasterize", "export", "render",
-            "paper")
+            "paper", "warmup")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,9 +30,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"hitgeom {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    common = common_parser()
     for name in COMMANDS:
         mod = importlib.import_module(f".{name}", __name__)
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP, parents=[common])
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
@@ -46,8 +49,13 @@ def main(argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    if args.quiet and hasattr(args, "no_progress"):
+        args.no_progress = True
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            if args.quiet:
+                warnings.simplefilter("ignore")
+            return int(args._run(args) or 0)
     except BrokenPipeError:
         # the reader of our output went away (``hitgeom ... | head``): not an error of ours
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -57,15 +65,24 @@ def main(argv=None) -> int:
         print(f"hitgeom {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"hitgeom {args.command}: interrupted", file=sys.stderr)
+        print(f"hitgeom {args.command}: interrupted{_resume_hint(args)}", file=sys.stderr)
         return 130
     except SystemError as exc:
         # Ctrl-C while a numba kernel runs surfaces as "CPUDispatcher(...) returned a result with
         # an exception set", the KeyboardInterrupt as its context: an interruption all the same
         if _interrupted(exc):
-            print(f"hitgeom {args.command}: interrupted", file=sys.stderr)
+            print(f"hitgeom {args.command}: interrupted{_resume_hint(args)}", file=sys.stderr)
             return 130
         raise
+
+
+def _resume_hint(args) -> str:
+    """How to continue an interrupted resumable command."""
+    if args.command == "simulate":
+        return f"; continue with: hitgeom simulate -o {args.output} --resume"
+    if args.command in ("calibrate", "paper"):
+        return "; rerun the same command to continue where it stopped"
+    return ""
 
 
 def _interrupted(exc: BaseException) -> bool:

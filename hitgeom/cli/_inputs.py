@@ -4,12 +4,12 @@ surface mesh, a folder of cell meshes, or an exact simulated tessellation (a run
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..measure.labels import SMOOTHING
+from ._console import detail, kernels_ready, progress, say
 
 MESH_SUFFIXES = (".vtk", ".vtu", ".vtp")
 CELL_MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
@@ -24,7 +24,10 @@ def add_input_arguments(parser, *, types_required: bool = False, stack_optional:
                         help="cell types: a CSV with columns label,type, or a type image of the same shape "
                              "(not needed for a simulated tissue)")
     parser.add_argument("--spacing", type=float, nargs=3, metavar=("DZ", "DY", "DX"),
-                        help="voxel size in micrometres (read from the file when it records it)")
+                        help="voxel size in micrometres, for a file that does not record it (one that disagrees "
+                             "with the file's is refused unless --override-spacing)")
+    parser.add_argument("--override-spacing", action="store_true",
+                        help="use --spacing even where the file records another spacing")
     parser.add_argument("--dataset", help="name of the label array inside an HDF5 / zarr / npz file")
     parser.add_argument("--interface", nargs=2, metavar=("A", "B"),
                         help="the two types of the interface (needed when there are more than two)")
@@ -38,7 +41,7 @@ def add_input_arguments(parser, *, types_required: bool = False, stack_optional:
     parser.add_argument("--keep-flagged", action="store_true",
                         help="keep the cells that quality control flags (in pieces, merged, split, background-like) "
                              "in the statistics; by default they are left out")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def add_simulated_arguments(parser, output_help: str) -> None:
@@ -93,6 +96,8 @@ def load_tissue(args):
         from ..geometry import tessellate
 
         points, types, box = sim
+        kernels_ready(args)
+        detail(args, f"input: a simulated tissue of {len(points)} cells (lengths in l0)")
         return measure.Tissue.from_tessellation(tessellate(points, box), types), None, "tessellation"
     if args.types is None:
         raise ValueError("give the cell types with --types TYPES.csv (columns label,type) or a type image")
@@ -107,25 +112,47 @@ def _label_tissue(args, types, interface):
     from ..measure.io import read_labels
     from ..measure.labels import check_labels
 
-    labels, spacing = read_labels(args.stack, dataset=args.dataset)
+    labels, recorded = read_labels(args.stack, dataset=args.dataset)
     check_labels(labels)  # a float image is no segmentation, whatever its spacing
-    if args.spacing is not None:
-        given = np.array(args.spacing, float)
-        if spacing is not None and not np.allclose(given, spacing, rtol=1e-3):
-            print(f"warning: --spacing {' '.join(f'{v:g}' for v in given)} replaces the spacing "
-                  f"{' '.join(f'{v:g}' for v in spacing)} um that {Path(args.stack).name} records", file=sys.stderr)
-        spacing = given
-    elif spacing is None:
-        raise ValueError(
-            f"{args.stack} does not record its voxel spacing: give it with --spacing DZ DY DX "
-            "(micrometres, z first)"
-        )
+    spacing = resolve_spacing(args, recorded)
+    detail(args, f"input: labels {tuple(labels.shape)} {labels.dtype}, spacing (z, y, x) "
+                 f"{_fmt(spacing)} um ({'from the file' if args.spacing is None else '--spacing'})")
     if Path(types).suffix.lower() in LABEL_SUFFIXES:
         types, _ = read_labels(types)
+    steps = _steps(args.downsample)
+    kernels_ready(args)
     tissue = measure.from_labels(labels, spacing, types=types, background=args.background,
                                  interface_types=interface, smoothing=args.smoothing, keep_flagged=args.keep_flagged,
-                                 downsample=_steps(args.downsample), progress=not args.no_progress)
+                                 downsample=steps, progress=progress(args))
     return tissue, spacing
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{v:g}" for v in values)
+
+
+def resolve_spacing(args, recorded):
+    """The spacing (dz, dy, dx) in micrometres to measure with: the one the file records, or
+    ``--spacing`` where the file records none (or agrees with it to 1e-6). A ``--spacing`` that
+    disagrees with the file is refused unless ``--override-spacing``."""
+    name = Path(args.stack).name
+    if getattr(args, "override_spacing", False) and args.spacing is None:
+        raise ValueError("--override-spacing needs the spacing to use: --spacing DZ DY DX (micrometres, z first)")
+    if args.spacing is None:
+        if recorded is None:
+            raise ValueError(f"{args.stack} does not record its voxel spacing: give it with --spacing DZ DY DX "
+                             "(micrometres, z first)")
+        return np.asarray(recorded, float)
+    given = np.array(args.spacing, float)
+    if not (np.all(np.isfinite(given)) and np.all(given > 0)):
+        raise ValueError(f"--spacing {_fmt(given)}: voxel sizes are positive lengths in micrometres")
+    if recorded is not None and not np.allclose(given, recorded, rtol=1e-6, atol=0):
+        if not args.override_spacing:
+            raise ValueError(f"--spacing {_fmt(given)} um disagrees with the spacing {_fmt(recorded)} um that {name} "
+                             "records: pass --override-spacing to use the given one (or leave --spacing out)")
+        say(args, f"warning: --override-spacing: measuring with --spacing {_fmt(given)} um instead of the spacing "
+                  f"{_fmt(recorded)} um that {name} records")
+    return given
 
 
 def _steps(values):

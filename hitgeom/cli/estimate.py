@@ -5,8 +5,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ._console import detail, progress, step
 from ._inputs import add_input_arguments, load_tissue
-from ._outputs import check_writable, remove_stale, stamp
+from ._outputs import prepare_output, stamp
 
 NAME = "estimate"
 HELP = ("Estimate the heterotypic interfacial tension sigma (and s0) of a segmented stack, mesh or simulated "
@@ -27,7 +28,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--calibration", help="calibration table directory (default: the one shipped with hitgeom)")
     parser.add_argument("--signatures", nargs="+", metavar="NAME", help="signatures to combine (default: all eight)")
     parser.add_argument("--n-boot", type=int, default=1000, help="bootstrap resamples (default 1000)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resamples (default 0)")
     parser.add_argument("--label-calibration", choices=("matched", "exact"), default="matched",
                         help="for a label volume: compare it with the calibration rasterised and measured at its own "
                              "resolution (matched, the default; computed once per resolution and cached) or with the "
@@ -36,15 +37,24 @@ def add_arguments(parser) -> None:
                                             "(default: a local cluster)")
     parser.add_argument("--json", action="store_true", help="print estimate.json to stdout instead of the table")
     parser.add_argument("--no-figure", action="store_true", help="skip estimate.png")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results of an earlier run in OUTPUT (only hitgeom's own files)")
     parser.add_argument("-o", "--output", help="output directory (default: estimate-STACKNAME/)")
+
+
+def _describe(calibration) -> str:
+    """One line on the calibration an estimate used (for --verbose)."""
+    if not isinstance(calibration, dict):
+        return str(calibration)
+    return ", ".join(f"{k} {v}" for k, v in calibration.items() if not isinstance(v, (dict, list)))
 
 
 def run(args) -> int:
     from .. import data
-    from .._atomic import atomic_path, write_text_atomic
+    from .._atomic import atomic_set
     from .._json import dumps
     from ..measure import exclusions
-    from ..estimate import estimate
+    from ..estimate import TooFewCells, estimate
     from ..measure.bootstrap import ESTIMATE_SIGNATURES
 
     if args.example:
@@ -56,47 +66,42 @@ def run(args) -> int:
         raise ValueError("give a STACK to estimate (or --example for the bundled one)")
     if args.n_boot < 100:
         raise ValueError(f"--n-boot {args.n_boot} is too few for a covariance: use at least 100")
-    out = check_writable(args.output if args.output else f"estimate-{Path(args.stack).name.split('.')[0]}")
-    tissue, spacing, kind = load_tissue(args)
+    out = prepare_output(args.output if args.output else f"estimate-{Path(args.stack).name.split('.')[0]}", OUTPUTS,
+                         overwrite=args.overwrite)
+    with step(args, "read and measured the tissue"):
+        tissue, spacing, kind = load_tissue(args)
+    detail(args, f"tissue: {len(tissue.cells)} cells ({kind}), unit {tissue.unit}, l0 = {tissue.l0:.4g} {tissue.unit}")
     names = tuple(args.signatures) if args.signatures else ESTIMATE_SIGNATURES
-    result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
-                      seed=args.seed, label_calibration=args.label_calibration, scheduler=args.scheduler,
-                      progress=not args.no_progress)
+    source = {"stack": str(args.stack), "kind": kind, "types": args.types,
+              "spacing_zyx": None if spacing is None else [float(v) for v in spacing],
+              "unit": tissue.unit, "l0": tissue.l0, "measurement": tissue.measurement,
+              "cells": int(len(tissue.cells))}
+    try:
+        with step(args, "estimate"):
+            result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
+                              seed=args.seed, label_calibration=args.label_calibration, scheduler=args.scheduler,
+                              progress=progress(args))
+    except TooFewCells as exc:  # an answer too: recorded (verdict too_few_cells), then the one-line error
+        record = {**exc.to_dict(), "input": source, "quality": tissue.measurement.get("quality")}
+        with atomic_set(out, OUTPUTS) as files:
+            files.path("estimate.json").write_text(dumps(stamp(record, SCHEMA)))
+        raise
+    detail(args, f"calibration: {_describe(result.calibration)}")
     record = result.to_dict()
-    record["input"] = {"stack": str(args.stack), "kind": kind, "types": args.types,
-                       "spacing_zyx": None if spacing is None else [float(v) for v in spacing],
-                       "unit": tissue.unit, "l0": tissue.l0, "measurement": tissue.measurement,
-                       "cells": int(len(tissue.cells)),
-                       "systematics": None if result.systematics is None else
+    record["input"] = {**source, "systematics": None if result.systematics is None else
                        dict(zip(result.signatures, map(float, result.systematics)))}
     record["exclusions"] = exclusions(tissue)
     record["quality"] = tissue.measurement.get("quality")
-    out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "estimate.json", dumps(stamp(record, SCHEMA)))
-    with atomic_path(out / "signatures.csv") as tmp:
-        result.per_signature.to_csv(tmp, index=False)
-    if not args.no_figure:
-        with atomic_path(out / "estimate.png") as tmp:
-            result.figure(Path(str(tmp) + ".png"), title=Path(args.stack).name)
-            Path(str(tmp) + ".png").replace(tmp)
-    remove_stale(out, ["estimate.json", "signatures.csv"] + ([] if args.no_figure else ["estimate.png"]), OUTPUTS)
+    with step(args, f"wrote {out}"), atomic_set(out, OUTPUTS) as files:  # all or nothing
+        files.path("estimate.json").write_text(dumps(stamp(record, SCHEMA)))
+        result.per_signature.to_csv(files.path("signatures.csv"), index=False)
+        if not args.no_figure:
+            result.figure(files.path("estimate.png"), title=Path(args.stack).name)
     if args.json:
         print(dumps(stamp(record, SCHEMA)))
         return 0
-    s, s0 = result.sigma, result.s0
     print(f"hitgeom estimate: {args.stack}  ({kind}, {result.n_interface_cells} interface cells)")
-    print(f"  {result.statement}")
-    print(f"  sigma: MAP {s['map']:.3g}, median {s['median']:.3g}, 68 % [{s['ci68'][0]:.3g}, {s['ci68'][1]:.3g}], "
-          f"95 % [{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]")
-    if s0["given"]:
-        print(f"  s0: {s0['map']:.3f} (given)")
-    else:
-        print(f"  s0: MAP {s0['map']:.3f}, 68 % [{s0['ci68'][0]:.3f}, {s0['ci68'][1]:.3f}] (from the data)")
-    c = result.consistency
-    print(f"  consistency of the signatures: chi2 = {c['chi2']:.1f} for {c['dof']} dof (p = {c['p_value']:.2g})")
-    tab = result.table()
-    with_cols = tab[["estimate", "sigma_median", "ci68_low", "ci68_high"]]
-    print("  " + with_cols.to_string(index=False, float_format=lambda v: f"{v:.3g}").replace("\n", "\n  "))
+    print("  " + result.report().replace("\n", "\n  "))
     print(f"  wrote {out / 'estimate.json'}" + ("" if args.no_figure else f" and {out / 'estimate.png'}"), flush=True)
     for w in result.warnings:
         print(f"  warning: {w}", file=sys.stderr)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
+from ._console import kernels_ready
 from ._inputs import add_simulated_arguments
+from ._outputs import prepare_file
 
 NAME = "export"
 HELP = ("Write the Voronoi tessellation of a simulated tissue (run directory, .npz or .gsd) as a VTU "
@@ -13,6 +15,7 @@ HELP = ("Write the Voronoi tessellation of a simulated tissue (run directory, .n
 
 def add_arguments(parser) -> None:
     add_simulated_arguments(parser, "VTU file to write")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
 
 
 def run(args) -> int:
@@ -20,8 +23,10 @@ def run(args) -> int:
     from ..geometry.export import to_vtk
     from ._inputs import load_simulated
 
+    out = prepare_file(args.output, overwrite=args.overwrite, what="VTU file")
     points, types, box = load_simulated(args.tissue)
+    kernels_ready(args)
     tess = tessellate(points, box)
-    out = to_vtk(tess, args.output, cell_data={"type": types})
+    out = to_vtk(tess, out, cell_data={"type": types})
     print(json.dumps({"vtu": str(out), "cells": tess.n_cells, "facets": int((~tess.facet_zero_area).sum())}, indent=2))
     return 0

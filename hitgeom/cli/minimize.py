@@ -7,26 +7,37 @@ from pathlib import Path
 
 import numpy as np
 
+from ._console import kernels_ready, progress, step
+from ._outputs import prepare_output
+
 NAME = "minimize"
 HELP = "Minimise the Voronoi energy (FIRE, CG or L-BFGS) of a config's initial state or a run's last checkpoint."
+
+
+#: what ``minimize`` writes
+OUTPUTS = ("minimized.npz", "minimized.gsd", "result.json")
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("config", help="TOML config ([simulation] table), or a run directory to take its checkpoint")
     parser.add_argument("-o", "--output", required=True, help="output directory (created)")
-    parser.add_argument("--method", choices=["fire", "cg", "lbfgs"], default="fire")
+    parser.add_argument("--method", choices=["fire", "cg", "lbfgs"], default="fire",
+                        help="minimiser: FIRE (default), conjugate gradients or L-BFGS")
     parser.add_argument("--ftol", type=float, default=1e-9, help="stop at max |force component| <= FTOL (default 1e-9)")
-    parser.add_argument("--max-iter", type=int, default=100_000)
+    parser.add_argument("--max-iter", type=int, default=100_000, help="iterations at most (default 100000)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results of an earlier run in OUTPUT (only hitgeom's own files)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
-    from .._atomic import atomic_path, write_text_atomic
+    from .._atomic import atomic_set
     from ..sim import SimParams, State, minimize
     from ..sim.initial import initial_state
     from ..sim.run import _generators
     from ..sim.trajectory import append_frames, frame_of
 
+    out = prepare_output(args.output, OUTPUTS, overwrite=args.overwrite)
     src = Path(args.config)
     if src.is_dir():
         params = SimParams.from_toml(src / "params.toml")
@@ -35,21 +46,19 @@ def run(args) -> int:
     else:
         params = SimParams.from_toml(src)
         points, types, box = initial_state(params, _generators(params.seed)[0])
-    res = minimize(points, types, box, s0=params.s0, sigma=params.sigma, kv=params.kv,
-                   method=args.method, ftol=args.ftol, max_iter=args.max_iter,
-                   progress=not args.no_progress)
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out / "minimized.npz") as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, positions=res.points, types=types, box=box)
+    kernels_ready(args)
+    with step(args, f"{args.method} minimisation"):
+        res = minimize(points, types, box, s0=params.s0, sigma=params.sigma, kv=params.kv,
+                       method=args.method, ftol=args.ftol, max_iter=args.max_iter, progress=progress(args))
     state = State(positions=res.points, images=np.zeros((len(types), 3), dtype=np.int64),
                   polarity=np.zeros((len(types), 3)), types=np.asarray(types), box=np.asarray(box))
-    (out / "minimized.gsd").unlink(missing_ok=True)
-    append_frames(out / "minimized.gsd", [frame_of(state)])
     report = {"converged": res.converged, "message": res.message, "method": res.method,
               "energy": res.energy, "energy_per_cell": res.energy_per_cell, "max_force": res.max_force,
               "n_evaluations": res.n_evaluations, "params": params.to_dict()}
-    write_text_atomic(out / "result.json", json.dumps(report, indent=2))
+    with atomic_set(out, OUTPUTS) as files:  # all three or none
+        with open(files.path("minimized.npz"), "wb") as fh:
+            np.savez(fh, positions=res.points, types=types, box=box)
+        append_frames(files.path("minimized.gsd"), [frame_of(state)])
+        files.path("result.json").write_text(json.dumps(report, indent=2))
     print(json.dumps({k: report[k] for k in ("converged", "message", "energy_per_cell", "max_force")}, indent=2))
     return 0 if res.converged else 1

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 
+from ._console import kernels_ready, progress
+from ._outputs import check_writable
+
 NAME = "paper"
 HELP = ("Reproduce one of the paper's results: its tables (CSV) and figures (PNG) in OUT/. "
         "Results: bilayer (figures 2, 3, 6, S2 from the calibration sweep), dp-max, restoring, prisms, "
@@ -61,11 +64,13 @@ def run(args) -> int:
     from ..paper.reproduce import reproduce
 
     _check(args)
+    check_writable(args.output)  # resumable: an OUT of an earlier call is continued, never refused
+    kernels_ready(args)
     options = {k: v for k, v in (("config", args.config), ("budget_min", args.budget_min),
                                  ("sweep", args.sweep or None), ("grown", args.grown or None), ("n", args.n),
                                  ("steps", args.steps), ("spacing", args.spacing), ("max_iter", args.max_iter))
                if v is not None}
     out = reproduce(args.result, args.output, quick=args.quick, table=args.calibration,
-                    progress=not args.no_progress, **options)
+                    progress=progress(args), **options)
     print(json.dumps({k: str(v) for k, v in out.items()}, indent=2))
     return 0

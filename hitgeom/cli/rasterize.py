@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -18,7 +17,8 @@ def add_arguments(parser) -> None:
     add_simulated_arguments(parser, "label stack to write (.tif / .ome.tif)")
     parser.add_argument("--types-out", help="types CSV to write (label, type, and the simulated cell each label "
                                             "shows; default: STACK_types.csv beside the stack)")
-    parser.add_argument("--force", action="store_true", help="replace an existing stack")
+    parser.add_argument("--overwrite", "--force", action="store_true", dest="overwrite",
+                        help="replace an existing stack and types CSV (--force is the former name)")
     parser.add_argument("--voxels-per-l0", type=float, default=12.0, help="in-plane voxels per cell length (default 12)")
     parser.add_argument("--z-factor", type=float, default=1.0, help="z spacing / in-plane spacing (default 1)")
     parser.add_argument("--shift", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("FX", "FY", "FZ"),
@@ -43,6 +43,7 @@ def run(args) -> int:
     from .. import data
     from .._atomic import atomic_path
     from ._inputs import load_simulated
+    from ._outputs import prepare_file
 
     if not 2.0 <= args.voxels_per_l0 <= 64.0:
         raise ValueError(f"--voxels-per-l0 {args.voxels_per_l0} is absurd: use 6-24 (12 is typical)")
@@ -50,10 +51,13 @@ def run(args) -> int:
         raise ValueError(f"--z-factor {args.z_factor} is absurd: use 1-4 (confocal stacks are ~2-3)")
     if not args.l0_um > 0:
         raise ValueError(f"--l0-um {args.l0_um} must be a positive length in micrometres")
+    out = prepare_file(args.output, overwrite=args.overwrite, what="label stack")
+    stem = out.name.split(".")[0]
+    tpath = prepare_file(args.types_out if args.types_out else out.with_name(f"{stem}_types.csv"),
+                         overwrite=args.overwrite, what="types CSV", option="--types-out")
+    if tpath.resolve() == out.resolve():
+        raise ValueError(f"--types-out {tpath} is the stack itself: give another name")
     points, types, box = load_simulated(args.tissue)
-    out = Path(args.output)
-    if out.exists() and not args.force:
-        raise ValueError(f"{out} exists: give another output or --force to replace it")
     points = np.mod(np.asarray(points, float) + np.asarray(args.shift) * box, box)
     if args.periodic:
         if tuple(args.normal) != (0.0, 0.0, 1.0):
@@ -65,17 +69,16 @@ def run(args) -> int:
                                                      z_factor=args.z_factor)
     spacing = spacing * args.l0_um
     dtype = np.uint16 if labels.max() < 65536 else np.uint32
+    names = np.array(["A", "B"])[np.asarray(types, int)[cells]]
     out.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out) as tmp:
+    tpath.parent.mkdir(parents=True, exist_ok=True)
+    # the stack and its types as a pair: both written to temporary names, then both renamed
+    with atomic_path(tpath) as ttmp, atomic_path(out) as tmp:
         tifffile.imwrite(tmp, labels.astype(dtype), ome=True, compression="zlib",
                          metadata={"axes": "ZYX", "PhysicalSizeZ": float(spacing[0]),
                                    "PhysicalSizeY": float(spacing[1]), "PhysicalSizeX": float(spacing[2]),
                                    "PhysicalSizeZUnit": "µm", "PhysicalSizeYUnit": "µm", "PhysicalSizeXUnit": "µm"})
-    stem = out.name.split(".")[0]
-    tpath = Path(args.types_out) if args.types_out else out.with_name(f"{stem}_types.csv")
-    names = np.array(["A", "B"])[np.asarray(types, int)[cells]]
-    with atomic_path(tpath) as tmp:
-        pd.DataFrame({"label": np.arange(1, len(names) + 1), "type": names, "cell": cells}).to_csv(tmp, index=False)
+        pd.DataFrame({"label": np.arange(1, len(names) + 1), "type": names, "cell": cells}).to_csv(ttmp, index=False)
     print(json.dumps({"stack": str(out), "types": str(tpath), "shape_zyx": list(labels.shape),
                       "spacing_zyx_um": [float(v) for v in spacing], "l0_um": args.l0_um,
                       "labels": int(len(names)), "periodic": bool(args.periodic)}, indent=2))

@@ -10,8 +10,8 @@
 from .estimate import FEW_INTERFACE_CELLS, MIN_INTERFACE_CELLS, estimate, infer, load_calibration
 from .model import SIGMA_FLOOR, CalibrationModel, from_u, to_u
 from .posterior import DETECTION_DCHI2, SHRINK, log_likelihood
-from .result import UNLIKE_MODEL_P, EstimateResult
+from .result import UNLIKE_MODEL_P, EstimateResult, TooFewCells
 
 __all__ = ["DETECTION_DCHI2", "FEW_INTERFACE_CELLS", "MIN_INTERFACE_CELLS", "SHRINK", "SIGMA_FLOOR",
-           "CalibrationModel", "EstimateResult", "UNLIKE_MODEL_P", "estimate", "from_u", "infer", "load_calibration",
+           "CalibrationModel", "EstimateResult", "TooFewCells", "UNLIKE_MODEL_P", "estimate", "from_u", "infer", "load_calibration",
            "log_likelihood", "to_u"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 from scipy.stats import chi2 as chi2_dist
@@ -10,10 +12,12 @@ from ..calibrate.label_path import (COARSE_VOXELS_PER_L0, MAX_VOXELS_PER_L0, Res
                                     label_path_table, orientation_weights)
 from ..calibrate.table import CalibrationTable, default_table_path
 from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
+from ..measure.model_free import model_free_readings
 from ..measure.signatures import A_MIN, exclusions, interface_cells, interface_normals
+from ..measure.summary import summary
 from .model import CalibrationModel, from_u
-from .posterior import DETECTION_DCHI2, log_likelihood, summarize_1d
-from .result import EstimateResult
+from .posterior import DETECTION_DCHI2, log_likelihood, signature_variance, summarize_1d
+from .result import EstimateResult, TooFewCells
 from .systematics import label_systematics
 
 #: fewer interface cells than this give no estimate (the bootstrap and the rescaled
@@ -21,6 +25,9 @@ from .systematics import label_systematics
 MIN_INTERFACE_CELLS = 20
 #: below this many interface cells the estimate carries a warning
 FEW_INTERFACE_CELLS = 60
+#: departure from the no-tension calibration (in standard deviations) above which a signature
+#: is said to respond, as tension would move it or against
+RESPONSE_Z = 2.0
 
 
 def load_calibration(calibration=None, names=ESTIMATE_SIGNATURES) -> CalibrationTable:
@@ -111,8 +118,10 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     values, boots, counts = signature_samples(tissue, names=names, n_boot=n_boot, seed=seed)
     n_int = counts["n_interface_cells"]
     if n_int < MIN_INTERFACE_CELLS:
-        raise ValueError(f"too few interface cells for an estimate ({MIN_INTERFACE_CELLS} needed): "
-                         f"{exclusions(tissue)['reason']}; image a larger part of the interface")
+        raise TooFewCells(f"too few interface cells for an estimate ({MIN_INTERFACE_CELLS} needed): "
+                          f"{exclusions(tissue)['reason']}; image a larger part of the interface",
+                          n_interface_cells=n_int, needed=MIN_INTERFACE_CELLS, exclusions=exclusions(tissue),
+                          model_free=_model_free(tissue, n_boot, seed))
     if resolution is not None and label_calibration == "matched":
         _refuse_too_fine(resolution, load_calibration(calibration))
     missing = [k for k in names if not np.isfinite(values[k])]
@@ -143,8 +152,17 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     model = CalibrationModel.from_table(table, names)
     cov = np.cov(boots.to_numpy(float).T).reshape(len(names), len(names))
     syst = None if systematics is None else [float(systematics.get(k, 0.0)) for k in names]
-    return infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
-                 counts=counts)
+    result = infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
+                   counts=counts)
+    return dataclasses.replace(result, model_free=_model_free(tissue, n_boot, seed))
+
+
+def _model_free(tissue, n_boot: int, seed: int):
+    """The tissue's model-free readings, or None where it has no interface to read."""
+    try:
+        return model_free_readings(summary(tissue, n_boot=n_boot, seed=seed))
+    except ValueError:
+        return None
 
 
 FACET_SIGNATURES = ("facet_fraction_below_min", "facet_mean_observable_area_l0")
@@ -233,9 +251,25 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     rows = []
     sd_all = np.sqrt(np.diag(cov))
     at_map = model.at_s0(s0_axis[i])[0][0, j]
+    # each signature's departure from no tension at the best s0, and how the model's tension would
+    # move it: a value some tension of the table gives, one beyond every tension, or one on the side
+    # no tension moves it to
+    mean_s0 = model.at_s0(s0_axis[i])[0][0]
+    var0 = signature_variance(model, np.diag(cov).copy(), n_interface, systematics=systematics, s0=s0_axis[i])[0, 0]
+    no_tension, lo_curve, hi_curve = mean_s0[0], mean_s0.min(axis=0), mean_s0.max(axis=0)
     for k, name in enumerate(names):
+        tol = RESPONSE_Z * np.sqrt(var0[k])
+        z = float((values[k] - no_tension[k]) / np.sqrt(var0[k]))
+        extreme = hi_curve[k] if z > 0 else lo_curve[k]
+        if abs(z) < RESPONSE_Z:
+            response = "none"
+        elif (extreme - no_tension[k]) * np.sign(z) <= 0.1 * tol:  # no tension moves it this way
+            response = "against_tension"
+        else:
+            response = "as_tension" if lo_curve[k] - tol <= values[k] <= hi_curve[k] + tol else "beyond_model"
         row = {"signature": name, "value": float(values[k]), "sd": float(sd_all[k]),
-               "calibrated_at_map": float(at_map[k])}
+               "calibrated_at_map": float(at_map[k]), "calibrated_no_tension": float(no_tension[k]),
+               "departure_z": z, "response": response}
         if name == "s_bulk" and "s_bulk" in names and s0 is None:
             row.update({"sigma_median": float("nan"), "sigma_ci68_low": float("nan"), "sigma_ci68_high": float("nan")})
             rows.append(row)

@@ -32,6 +32,18 @@ SHRINK = 0.2
 DETECTION_DCHI2 = 3.841
 
 
+def signature_variance(model, boot_var, n_interface, *, systematics=None, s0=None):
+    """Variance of each signature about the calibration mean on the model's grid (shaped like
+    ``model.mean``, or its one-s0 slice with ``s0`` given): the tissue's sampling variance or the
+    model's tissue-to-tissue spread for ``n_interface`` interface cells, whichever is larger, plus
+    the error of the calibration mean, the systematics and the interpolation error."""
+    K = len(boot_var)
+    _, std, sem, ncal = (model.mean, model.std, model.sem, model.n_cal) if s0 is None else model.at_s0(s0)
+    syst = np.zeros(K) if systematics is None else np.asarray(systematics, float)
+    interp = np.zeros(K) if model.interp_sd is None else np.asarray(model.interp_sd, float)
+    return np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2 + interp**2
+
+
 def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None, scale=1.0):
     """log L on the model's grid: (len(s0 grid), len(u)) or, with ``s0`` given, (1, len(u)).
     ``scale`` multiplies the whole covariance (the scale factor of inconsistent signatures)."""
@@ -43,10 +55,8 @@ def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0
     R = np.where(np.isfinite(R), R, 0.0)
     np.fill_diagonal(R, 1.0)
     R = (1.0 - SHRINK) * R + SHRINK * np.eye(K)
-    mean, std, sem, ncal = (model.mean, model.std, model.sem, model.n_cal) if s0 is None else model.at_s0(s0)
-    syst = np.zeros(K) if systematics is None else np.asarray(systematics, float)
-    interp = np.zeros(K) if model.interp_sd is None else np.asarray(model.interp_sd, float)
-    var = np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2 + interp**2
+    mean = model.mean if s0 is None else model.at_s0(s0)[0]
+    var = signature_variance(model, boot_var, n_interface, systematics=systematics, s0=s0)
     D = np.sqrt(var * scale)
     cov = D[..., :, None] * R * D[..., None, :]
     r = values - mean

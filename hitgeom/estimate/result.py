@@ -16,6 +16,37 @@ from .model import SIGMA_FLOOR
 UNLIKE_MODEL_P = 1e-3
 
 
+def model_free_record(readings: pd.DataFrame | None) -> dict | None:
+    """The model-free readings as a JSON-ready mapping reading -> value, interval, n, direction."""
+    if readings is None:
+        return None
+    return {r["reading"]: {"value": _finite(r["value"]), "ci95": [_finite(r["ci_low"]), _finite(r["ci_high"])],
+                           "n": int(r["n"]), "with_tension": r["with_tension"]}
+            for r in readings.to_dict("records")}
+
+
+def _finite(v):
+    return float(v) if np.isfinite(v) else None
+
+
+class TooFewCells(ValueError):
+    """Too few interface cells for an estimate; carries what could be read (``to_dict()``, the
+    ``estimate.json`` record with verdict ``too_few_cells``)."""
+
+    def __init__(self, message: str, *, n_interface_cells: int, needed: int, exclusions: dict,
+                 model_free: pd.DataFrame | None = None):
+        super().__init__(message)
+        self.n_interface_cells = int(n_interface_cells)
+        self.needed = int(needed)
+        self.exclusions = exclusions
+        self.model_free = model_free
+
+    def to_dict(self) -> dict:
+        return {"verdict": "too_few_cells", "statement": str(self), "sigma": None, "s0": None,
+                "n_interface_cells": self.n_interface_cells, "needed_interface_cells": self.needed,
+                "exclusions": self.exclusions, "model_free": model_free_record(self.model_free)}
+
+
 @dataclass
 class EstimateResult:
     """The posterior of sigma (and s0) for one tissue.
@@ -37,6 +68,9 @@ class EstimateResult:
         chi2 of the best fit, its degrees of freedom, p-value, ``consistent`` (p >= 0.01).
         Below p = :data:`UNLIKE_MODEL_P` the :attr:`verdict` is ``unlike_model``.
     warnings : list of str
+    model_free : DataFrame or None
+        The model-free readings of the tissue (:func:`hitgeom.measure.model_free_readings`):
+        each with its value, interval and how it moves with tension.
     """
 
     sigma: dict
@@ -57,6 +91,7 @@ class EstimateResult:
     calibration: dict
     model: object = field(repr=False, default=None)
     systematics: np.ndarray | None = None
+    model_free: pd.DataFrame | None = None
 
     @property
     def verdict(self) -> str:
@@ -73,14 +108,33 @@ class EstimateResult:
         s = self.sigma
         if self.verdict == "unlike_model":
             c = self.consistency
-            return (f"unlike the calibrated model: the signatures disagree with each other (chi2 = {c['chi2']:.0f} "
-                    f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no one tension of the model describes this "
-                    "tissue; read each signature's own estimate (the combined fit would be sigma = "
-                    f"{s['median']:.3g}, 95 %: {s['ci95'][0]:.3g}-{s['ci95'][1]:.3g})")
+            text = (f"unlike the calibrated model: the signatures disagree with each other (chi2 = {c['chi2']:.0f} "
+                    f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no tension of the model describes this tissue")
+            responses = self.responses()
+            if responses:
+                text += "; " + responses
+            return text
         if s["below_detection"]:
             return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension)"
         return (f"sigma = {s['median']:.3g} (68 %: {s['ci68'][0]:.3g}-{s['ci68'][1]:.3g}; "
                 f"95 %: {s['ci95'][0]:.3g}-{s['ci95'][1]:.3g}) in units of the model's energy per l0^2")
+
+    def responses(self) -> str:
+        """Which signatures depart from the model's no-tension values, and which way: as the
+        model's tension moves them, or against it (empty when none departs)."""
+        per = self.per_signature
+        if "response" not in per:
+            return ""
+        parts = []
+        for kind, words in (("as_tension", "respond as tension would"),
+                            ("beyond_model", "depart further than any tension of the model moves them"),
+                            ("against_tension", "depart the way no tension of the model moves them")):
+            rows = per[per["response"] == kind]
+            if len(rows):
+                items = ", ".join(f"{r.signature} {'+' if r.departure_z > 0 else '-'}{abs(r.departure_z):.0f} sd"
+                                  for r in rows.itertuples())
+                parts.append(f"{items} {words}")
+        return "; ".join(parts)
 
     def to_dict(self) -> dict:
         """JSON-ready record (``estimate.json``); ``sigma.map``, ``sigma.ci68``, ``sigma.ci95`` and
@@ -93,7 +147,32 @@ class EstimateResult:
                           "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
                 "n_interface_cells": self.n_interface_cells, "counts": self.counts,
                 "signatures": per, "consistency": self.consistency, "warnings": self.warnings,
-                "calibration": self.calibration}
+                "calibration": self.calibration, "model_free": model_free_record(self.model_free)}
+
+    def report(self) -> str:
+        """The estimate as text (what ``hitgeom estimate`` prints): the statement; sigma and s0
+        unless the tissue is unlike the model; each signature's value, its calibrated value
+        without tension, its departure and direction, and its own sigma; the model-free
+        readings."""
+        s, s0, c = self.sigma, self.s0, self.consistency
+        lines = [self.statement]
+        if self.verdict != "unlike_model":
+            lines.append(f"sigma: MAP {s['map']:.3g}, median {s['median']:.3g}, 68 % [{s['ci68'][0]:.3g}, "
+                         f"{s['ci68'][1]:.3g}], 95 % [{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]")
+            lines.append(f"s0: {s0['map']:.3f} (given)" if s0["given"] else
+                         f"s0: MAP {s0['map']:.3f}, 68 % [{s0['ci68'][0]:.3f}, {s0['ci68'][1]:.3f}] (from the data)")
+        lines.append(f"consistency of the signatures: chi2 = {c['chi2']:.1f} for {c['dof']} dof (p = {c['p_value']:.2g})")
+        per = self.per_signature
+        cols = ["signature", "value", "calibrated_no_tension", "departure_z", "response", "sigma_median"]
+        tab = per[[k for k in cols if k in per]].rename(columns={"calibrated_no_tension": "no_tension",
+                                                                 "departure_z": "departure_sd",
+                                                                 "sigma_median": "own_sigma"})
+        lines.append(tab.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+        if self.model_free is not None:
+            mf = self.model_free
+            lines.append("model-free readings (95 %; each rises with tension whatever the mechanics):")
+            lines += [f"  {r.reading:20s} {r.value:.3g} [{r.ci_low:.3g}, {r.ci_high:.3g}]" for r in mf.itertuples()]
+        return "\n".join(lines)
 
     def table(self) -> pd.DataFrame:
         """A short table: the joint estimate and each signature's own."""

@@ -11,16 +11,22 @@ which returns a tidy table, or :func:`summary` for all scalar signatures with bo
     measure.summary(tissue)
 """
 
+from .cell_image import cell_values_image, write_cell_image
 from .labels import from_labels
 from .meshes import from_cell_meshes, from_surface_mesh
+from .model_free import MODEL_FREE_READINGS, model_free_readings
+from .per_cell import cell_table
 from .signatures import (A_MIN, NORMAL_RADIUS, bimodality, demixing, exclusions, heights, heterotypic_facets,
-                         interface_cells, interface_normals, orientation, registry, shape_index)
+                         interface_cells, interface_flatness, interface_normals, local_normals, orientation,
+                         registry, shape_index)
 from .summary import summary
 from .tissue import Tissue
 
 __all__ = [
-    "A_MIN", "NORMAL_RADIUS", "Tissue", "bimodality", "demixing", "exclusions", "from_cell_meshes", "from_labels",
+    "A_MIN", "MODEL_FREE_READINGS", "NORMAL_RADIUS", "Tissue", "bimodality", "cell_table", "cell_values_image", "demixing", "exclusions",
+    "from_cell_meshes", "from_labels",
     "from_surface_mesh", "heights",
-    "heterotypic_facets", "interface_cells", "interface_normals", "orientation", "registry",
-    "shape_index", "summary",
+    "heterotypic_facets", "interface_cells", "interface_flatness", "interface_normals", "local_normals",
+    "model_free_readings", "orientation", "registry",
+    "shape_index", "summary", "write_cell_image",
 ]

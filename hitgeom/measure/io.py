@@ -1,6 +1,7 @@
 """Reading segmented label volumes and their voxel spacing from files.
 
-Formats: TIFF (tifffile; spacing from OME or ImageJ metadata, in their units), HDF5 (PlantSeg's
+Formats: TIFF (tifffile; spacing from OME or ImageJ metadata, in their units; Cellpose's
+``*_masks.tif``, which record no spacing, and stacks written one 2D plane at a time), HDF5 (PlantSeg's
 convention: dataset ``label`` or ``segmentation``, attribute ``element_size_um``), zarr /
 OME-Zarr (the NGFF ``labels/NAME`` layout included), .npy (Cellpose's ``*_seg.npy`` too) and
 .npz (arrays ``labels`` and optionally ``spacing``). Spacing is returned in micrometres. Arrays on disk (HDF5, zarr, .npy) are
@@ -50,12 +51,25 @@ def _spacing_or_none(values):
     return s[-3:] if s.size >= 3 else None
 
 
+def _plane_stack(tf):
+    """Page keys that read a stack written one 2D plane at a time (each page its own series, as a
+    plain ``TiffWriter.write`` per plane gives: Cellpose-style ``*_masks.tif`` exports, per-plane
+    label writers) as one (Z, Y, X) volume; None (the first series) otherwise."""
+    series = tf.series
+    if len(series) < 2 or tf.is_ome or tf.is_imagej or len(series[0].shape) != 2:
+        return None
+    first = series[0]
+    if all(tuple(s.shape) == tuple(first.shape) and s.dtype == first.dtype and len(s.pages) == 1 for s in series):
+        return range(len(tf.pages))
+    return None
+
+
 def _tiff(path: Path):
     import tifffile
 
     with tifffile.TiffFile(path) as tf:
         try:
-            arr = tf.asarray()
+            arr = tf.asarray(key=_plane_stack(tf))
         except Exception as exc:  # zlib.error, struct.error, ...: a truncated or corrupt file
             raise ValueError(f"cannot decode {path.name} ({type(exc).__name__}: {exc}): the file is truncated "
                              "or corrupt; copy or export it again") from None

@@ -97,43 +97,55 @@ def shape_index(tissue: Tissue) -> pd.DataFrame:
     return out
 
 
-def interface_normals(tissue: Tissue, *, radius: float = NORMAL_RADIUS) -> pd.DataFrame:
-    """Local interface normal and plane point for every cell near the interface.
+def local_normals(tissue: Tissue, points, *, radius: float = NORMAL_RADIUS):
+    """Local interface normal and plane point at arbitrary positions.
 
-    The normal is the area-weighted sum of the oriented normals (types[0] -> types[1]) of the
-    heterotypic facets whose centroids lie within ``radius * l0`` of the cell's centroid; the
+    The normal at a point is the area-weighted sum of the oriented normals (types[0] ->
+    types[1]) of the heterotypic facets whose centroids lie within ``radius * l0`` of it; the
     plane point is their area-weighted centroid. Flat and curved interfaces alike.
 
-    Returns a table with ``label``, ``nx, ny, nz`` (NaN where no heterotypic facet is near),
-    ``px, py, pz`` and ``n_facets``.
+    Parameters
+    ----------
+    tissue : Tissue
+    points : (n, 3) array
+        Positions (x, y, z) in the tissue's unit.
+    radius : float
+        Neighbourhood radius in units of l0.
+
+    Returns
+    -------
+    normal, point : (n, 3) ndarray
+        Unit normals and plane points (NaN where no heterotypic facet is near).
+    count : (n,) ndarray of int
+        Heterotypic facets in each neighbourhood.
     """
     from scipy.spatial import cKDTree
 
     het, sign, fi, _ = _heterotypic(tissue)
-    cells = tissue.positions()
+    points = np.asarray(points, float).reshape(-1, 3)
     f = tissue.facets[het]
     fpos = f[["x", "y", "z"]].to_numpy(float)
     fnorm = f[["nx", "ny", "nz"]].to_numpy(float) * sign[het][:, None]
     fa = f["area"].to_numpy(float)
-    n = len(cells)
+    n = len(points)
     normal = np.zeros((n, 3))
     point = np.zeros((n, 3))
     weight = np.zeros(n)
     count = np.zeros(n, dtype=np.int64)
     r = radius * tissue.l0
-    if len(fa):
+    if len(fa) and n:
         if tissue.box is not None:
             box = tissue.box
             kw = {"boxsize": box}
-            a, b = np.mod(cells, box), np.mod(fpos, box)
+            a, b = np.mod(points, box), np.mod(fpos, box)
             a[a >= box] = 0.0
             b[b >= box] = 0.0
         else:
-            kw, a, b = {}, cells, fpos
+            kw, a, b = {}, points, fpos
         pairs = cKDTree(a, **kw).sparse_distance_matrix(cKDTree(b, **kw), r, output_type="ndarray")
         ci, fk = pairs["i"], pairs["j"]
         np.add.at(normal, ci, fa[fk, None] * fnorm[fk])
-        rel = tissue.delta(cells[ci], fpos[fk])  # facet centroid relative to the cell
+        rel = tissue.delta(points[ci], fpos[fk])  # facet centroid relative to the point
         np.add.at(point, ci, fa[fk, None] * rel)
         np.add.at(weight, ci, fa[fk])
         np.add.at(count, ci, 1)
@@ -142,7 +154,18 @@ def interface_normals(tissue: Tissue, *, radius: float = NORMAL_RADIUS) -> pd.Da
     nrm = np.full((n, 3), np.nan)
     nrm[ok] = normal[ok] / norm[ok, None]
     pp = np.full((n, 3), np.nan)
-    pp[ok] = cells[ok] + point[ok] / weight[ok, None]
+    pp[ok] = points[ok] + point[ok] / weight[ok, None]
+    return nrm, pp, count
+
+
+def interface_normals(tissue: Tissue, *, radius: float = NORMAL_RADIUS) -> pd.DataFrame:
+    """Local interface normal and plane point for every cell near the interface
+    (:func:`local_normals` at the cell centroids).
+
+    Returns a table with ``label``, ``nx, ny, nz`` (NaN where no heterotypic facet is near),
+    ``px, py, pz`` and ``n_facets``.
+    """
+    nrm, pp, count = local_normals(tissue, tissue.positions(), radius=radius)
     return pd.DataFrame({
         "label": tissue.cells["label"].to_numpy(),
         "nx": nrm[:, 0], "ny": nrm[:, 1], "nz": nrm[:, 2],
@@ -190,6 +213,30 @@ def heterotypic_facets(tissue: Tissue, *, a_min: float = A_MIN) -> pd.DataFrame:
     l0 = tissue.l0
     return pd.DataFrame({"i": f["i"].to_numpy(), "j": f["j"].to_numpy(), "area": a,
                          "area_l0": a / l0**2, "observable": a / l0**2 >= a_min})
+
+
+def interface_flatness(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per heterotypic facet: its area and the area of its projection onto the smooth interface.
+
+    The smooth interface at a facet is the mean of the local interface planes of its two cells
+    (:func:`interface_normals`: the heterotypic facets within ``NORMAL_RADIUS`` l0 of each); the
+    facet's projected area is ``area * |n_facet . n_plane|``. The interface flatness is the sum of
+    the projected areas over the sum of the areas: 1 for a flat (or smoothly curved) interface,
+    less where the contact between the two tissues folds and interdigitates (its inverse is the
+    heterotypic contact area per unit of smooth interface area). It needs no model. Facets of
+    excluded cells are left out.
+    """
+    het, _, fi, fj = _heterotypic(tissue)
+    flags = interface_cells(tissue)["excluded"].to_numpy()
+    keep = het & ~flags[fi] & ~flags[fj]
+    nrm, _ = _normals_array(tissue, normals)
+    plane = nrm[fi[keep]] + nrm[fj[keep]]  # both oriented types[0] -> types[1]
+    plane /= np.linalg.norm(plane, axis=1, keepdims=True)
+    f = tissue.facets[keep]
+    a = f["area"].to_numpy(float)
+    c = np.abs(np.einsum("ij,ij->i", f[["nx", "ny", "nz"]].to_numpy(float), plane))
+    return pd.DataFrame({"i": f["i"].to_numpy(), "j": f["j"].to_numpy(), "area": a,
+                         "projected_area": a * np.clip(c, 0.0, 1.0)})
 
 
 def bimodality(x) -> float:

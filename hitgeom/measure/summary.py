@@ -27,6 +27,19 @@ def _bootstrap(values, stat, n_boot, rng, level):
     return {"value": value, "ci_low": float(lo), "ci_high": float(hi), "n": int(n)}
 
 
+def _bootstrap_difference(x, y, n_boot, rng, level):
+    """mean(x) - mean(y) of two independent samples, each resampled on its own."""
+    if len(x) == 0 or len(y) == 0:
+        return {"value": float("nan"), "ci_low": float("nan"), "ci_high": float("nan"), "n": int(min(len(x), len(y)))}
+    value = float(np.mean(x) - np.mean(y))
+    if min(len(x), len(y)) < 2 or n_boot <= 0:
+        return {"value": value, "ci_low": float("nan"), "ci_high": float("nan"), "n": int(len(x))}
+    bx = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
+    by = y[rng.integers(0, len(y), size=(n_boot, len(y)))].mean(axis=1)
+    lo, hi = np.percentile(bx - by, [50 * (1 - level), 50 * (1 + level)])
+    return {"value": value, "ci_low": float(lo), "ci_high": float(hi), "n": int(len(x))}
+
+
 def _reliable_shape(s, group):
     """Shape indices of the cells of ``group`` with a reliable surface, or none when they are
     too few to stand for the group (as :func:`~.bootstrap.signature_samples` decides)."""
@@ -69,6 +82,7 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
     r = sig.registry(tissue, normals=normals)
     h = sig.heights(tissue, normals=normals)
     dp = sig.demixing(tissue)
+    fl = sig.interface_flatness(tissue, normals=normals)
     types = tissue.types
 
     def spread(hv, tv):
@@ -91,6 +105,10 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
                                                     mean_obs, n_boot, rng, level),
         "facet_bimodality": _bootstrap(f["area_l0"].to_numpy(), sig.bimodality, n_boot, rng, level),
         "demixing": _bootstrap(dp["demixing"].to_numpy()[~dp["excluded"].to_numpy()], np.mean, n_boot, rng, level),
+        "interface_flatness": _bootstrap((fl["projected_area"].to_numpy(), fl["area"].to_numpy()),
+                                         lambda p, a: p.sum() / a.sum(), n_boot, rng, level),
+        "shape_index_excess": _bootstrap_difference(_reliable_shape(s, "interface"), _reliable_shape(s, "bulk"),
+                                                    n_boot, rng, level),
     }
     res["_meta"] = {"types": list(types), "unit": tissue.unit, "l0": tissue.l0, "a_min_l0sq": a_min,
                     "normal_radius_l0": radius, "confidence_level": level, "n_boot": n_boot,

@@ -166,3 +166,42 @@ def test_the_verdict_says_estimate_below_detection_or_unlike_model(model):
     assert r.consistency["p_value"] < UNLIKE_MODEL_P
     assert r.verdict == "unlike_model" and r.to_dict()["verdict"] == "unlike_model"
     assert r.statement.startswith("unlike the calibrated model") and "sigma =" not in r.statement.split("(")[0]
+
+
+def test_each_signature_says_how_it_departs_from_no_tension(model):
+    """Against known curves at s0 = 5.5: 'a' rises with tension from 0.074 to 0.55, 'b' from 0.1 to
+    0.62 and 'c' falls from 0.156 to 0.087. A high 'a' responds as tension would, 'b' far above any
+    tension's value is beyond the model, 'c' above its no-tension value goes the way no tension
+    moves it, and s_bulk at its value departs not at all; the headline names them."""
+    m = np.array([5.5, 0.5, 1.5, 0.25])
+    r = infer(model, m, np.diag([0.02, 0.01, 0.01, 0.002]) ** 2, 250, s0=5.5)
+    per = r.per_signature.set_index("signature")
+    assert per.loc["a", "calibrated_no_tension"] == pytest.approx(syn.curves(5.5, 0.0)["a"], abs=1e-6)
+    assert dict(per["response"]) == {"s_bulk": "none", "a": "as_tension", "b": "beyond_model",
+                                     "c": "against_tension"}
+    assert per.loc["c", "departure_z"] > 2 and per.loc["b", "departure_z"] > 2
+    assert r.verdict == "unlike_model"
+    assert "a +" in r.statement and "b +" in r.statement and "c +" in r.statement
+    assert "s_bulk" not in r.statement.split("p =")[1]
+    text = r.report()
+    assert "sigma: MAP" not in text and "beyond_model" in text  # no tension quoted for an unlike tissue
+    # a tissue drawn at a tension: every departing signature departs as tension would
+    rng = np.random.default_rng(3)
+    r = infer(model, *syn.draw(rng, 5.5, 1.2, 250), 250, s0=5.5)
+    assert set(r.per_signature["response"]) <= {"as_tension", "none"}
+    assert "sigma: MAP" in r.report()
+
+
+def test_too_few_cells_is_a_verdict_with_a_record():
+    from hitgeom import data, measure
+    from hitgeom.estimate import MIN_INTERFACE_CELLS, TooFewCells, estimate
+    from hitgeom.geometry import tessellate
+
+    points, box = data.random_points(12, seed=2)
+    tissue = measure.Tissue.from_tessellation(tessellate(points, box), (points[:, 2] > box[2] / 2).astype(int))
+    with pytest.raises(TooFewCells, match="too few interface cells") as info:
+        estimate(tissue, n_boot=100)
+    rec = info.value.to_dict()
+    assert rec["verdict"] == "too_few_cells" and rec["sigma"] is None
+    assert rec["n_interface_cells"] < MIN_INTERFACE_CELLS == rec["needed_interface_cells"]
+    assert set(rec["model_free"]) == set(measure.MODEL_FREE_READINGS)
