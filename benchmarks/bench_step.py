@@ -35,10 +35,7 @@ def main(argv=None):
         raise SystemExit("bench_step.py compares with freud: pip install '.[bench]'") from None
 
     from hitgeom.geometry.kinetic import KineticTriangulation
-    from hitgeom.sim import SimParams, State, step
-    from hitgeom.sim.dynamics import random_unit_vectors
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, dynamics_generator, initial_state, step
 
     if args.freud_threads:
         freud.parallel.set_num_threads(args.freud_threads)
@@ -48,9 +45,9 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         p = SimParams(n=n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
-        ri, rd = _generators(p.seed)
-        pts, types, box = initial_state(p, ri)
-        s0 = State(pts, np.zeros((n, 3), dtype=np.int64), random_unit_vectors(n, ri), types, box)
+        s0 = initial_state(p, seed=p.seed)
+        rd = dynamics_generator(p.seed)
+        box = s0.box
         warm = KineticTriangulation(box)
         for _ in range(args.warmup):
             s0, _ = step(s0, p, rd, warm)

@@ -29,15 +29,12 @@ def main(argv=None):
 
     from hitgeom.geometry import tessellate
     from hitgeom.geometry.kinetic import KineticTriangulation
-    from hitgeom.sim import SimParams, State, energy_of, step
-    from hitgeom.sim.dynamics import random_unit_vectors
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
 
     p = SimParams(n=args.n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
-    ri, rd = _generators(p.seed)
-    pts, types, box = initial_state(p, ri)
-    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    types, box = s.types, s.box
     kt = KineticTriangulation(box)
     for _ in range(args.warmup):
         s, _ = step(s, p, rd, kt)

@@ -29,19 +29,16 @@ def main(argv=None):
 
     import copy
 
-    from hitgeom.geometry import _kernels as K
+    from hitgeom.geometry import _gradients, _moments, _rings
     from hitgeom.geometry import kinetic as KM
-    from hitgeom.sim import SimParams, State, step
+    from hitgeom.sim import SimParams, dynamics_generator, initial_state, step
     from hitgeom.sim import dynamics as D
-    from hitgeom.sim.dynamics import random_unit_vectors
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
 
     n = args.n
     p = SimParams(n=n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
-    ri, rd = _generators(p.seed)
-    pts, types, box = initial_state(p, ri)
-    s = State(pts, np.zeros((n, 3), dtype=np.int64), random_unit_vectors(n, ri), types, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    box = s.box
     engine = KM.KineticTriangulation(box)
     for _ in range(args.warmup):
         s, _ = step(s, p, rd, engine)
@@ -65,9 +62,9 @@ def main(argv=None):
 
     for module, name, label in [(KM.FL, "repair", "flip repair"), (KM.LR, "retriangulate", "local re-triangulation"),
                                 (KM, "check_state", "absent-image check"), (KM, "insert_images", "image insertion"),
-                                (KM, "triangulation_of", "strip + circumcentres"), (K, "facet_rings", "facet rings"),
-                                (K, "facet_geometry", "facet geometry"), (K, "cell_moments", "cell sums"),
-                                (K, "weighted_gradient", "forces"), (D, "energy_of", "energy")]:
+                                (KM, "triangulation_of", "strip + circumcentres"), (_rings, "facet_rings", "facet rings"),
+                                (_moments, "facet_geometry", "facet geometry"), (_moments, "cell_moments", "cell sums"),
+                                (_gradients, "weighted_gradient", "forces"), (D, "energy_of", "energy")]:
         timed(module, name, label)
     best, counters = None, None
     for _ in range(args.repeat):

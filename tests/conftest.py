@@ -35,3 +35,53 @@ def _compiled_kernels():
     from hitgeom.cli.warmup import ensure_compiled
 
     ensure_compiled(quiet=True)
+
+
+# ---------------------------------------------------------------------------- factories
+@pytest.fixture
+def make_bilayer():
+    """``make_bilayer(n, seed, **params)``: the initial :class:`~hitgeom.sim.State` of a run of
+    ``SimParams(n=n, **params)`` (by default a maximally segregated bilayer of Poisson points,
+    two flat interfaces), the state :class:`~hitgeom.sim.Simulation` starts from with that seed."""
+    from hitgeom.sim import SimParams, initial_state
+
+    def make(n: int = 64, seed: int = 0, **params):
+        return initial_state(SimParams(n=n, **params), seed=seed)
+
+    return make
+
+
+@pytest.fixture
+def make_tissue(make_bilayer):
+    """``make_tissue(n, seed, **params)``: the exact :class:`~hitgeom.measure.Tissue` of
+    ``make_bilayer(n, seed, **params)`` (types "A" below, "B" above)."""
+    from hitgeom.geometry import tessellate
+    from hitgeom.measure import Tissue
+
+    def make(n: int = 216, seed: int = 0, **params):
+        s = make_bilayer(n, seed, **params)
+        return Tissue.from_tessellation(tessellate(s.positions, s.box), s.types)
+
+    return make
+
+
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """Every matplotlib figure saved while the test runs, by the file name it was saved under
+    (a temporary name of an atomic write, ``.NAME.tmp-PID``, counts as NAME): figure tests
+    check what is drawn on the axes, not that a file was written."""
+    import re
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    saved = {}
+    original = Figure.savefig
+
+    def savefig(self, fname, *args, **kwargs):
+        name = Path(fname).name if isinstance(fname, (str, Path)) else str(fname)
+        saved[re.sub(r"^\.(.+)\.tmp-\d+$", r"\1", name)] = self
+        return original(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved

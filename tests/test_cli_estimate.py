@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from hitgeom.cli import main
@@ -38,7 +39,7 @@ def test_calibrate_dry_run_lists_pending_runs(table, capsys):
     assert out["runs"] == 6 and out["pending"] == 0
 
 
-def test_estimate_a_simulated_tissue_writes_json_and_figure(table, tmp_path, capsys):
+def test_estimate_a_simulated_tissue_writes_json_and_figure(table, tmp_path, capsys, saved_figures):
     snap = table / "work" / "s0-5.500_sigma-2.0000_r0" / "snapshot_2.npz"
     out = tmp_path / "est"
     assert main(["estimate", str(snap), "--calibration", str(table), "-o", str(out), "--n-boot", "200"]) == 0
@@ -48,7 +49,23 @@ def test_estimate_a_simulated_tissue_writes_json_and_figure(table, tmp_path, cap
     assert {"map", "median", "ci68", "ci95", "below_detection"} <= set(rec["sigma"])
     assert rec["input"]["kind"] == "tessellation"
     assert rec["sigma"]["ci95"][0] <= rec["sigma"]["median"] <= rec["sigma"]["ci95"][1]
-    assert (out / "estimate.png").stat().st_size > 10_000 and (out / "signatures.csv").exists()
+    assert (out / "estimate.png").exists() and (out / "signatures.csv").exists()
+    # the figure: each combined signature's panel shows its measured value, the last the posterior
+    fig = saved_figures["estimate.png"]
+    sig = pd.read_csv(out / "signatures.csv").set_index("signature")
+    panels = [ax for ax in fig.axes if ax.axison]
+    assert [ax.get_title() for ax in panels[:-1]] == list(rec["signatures"])
+    for ax in panels[:-1]:
+        measured = [ln for ln in ax.get_lines() if ln.get_label() == "measured (bootstrap sd)"]
+        assert len(measured) == 1 and ax.get_xscale() == "log"
+        np.testing.assert_allclose(measured[0].get_ydata(), sig.loc[ax.get_title(), "value"])
+    post = panels[-1]
+    assert post.get_ylabel() == "posterior density in log10" and post.get_xlabel() == "sigma + 0.01"
+    (line,) = post.get_lines()
+    u = np.log10(np.asarray(line.get_xdata(), float))  # a density in u = log10(sigma + 0.01)
+    y = np.asarray(line.get_ydata(), float)
+    assert np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(u)) == pytest.approx(1.0, abs=0.02)
+    assert fig.get_suptitle() == snap.name
     # --json prints the same record
     assert main(["estimate", str(snap), "--calibration", str(table), "-o", str(out), "--json", "--no-figure",
                  "--n-boot", "200", "--overwrite"]) == 0
@@ -103,11 +120,10 @@ def test_a_table_of_another_format_or_too_few_interface_cells_exit_2(table, tmp_
     assert main(["estimate", str(snap), "--calibration", str(bad), "-o", str(tmp_path / "e")]) == 2
     assert "format 99" in capsys.readouterr().err
     # a bilayer of 32 cells has fewer interface cells than an estimate needs
-    from hitgeom.sim import SimParams
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, initial_state
 
-    pts, types, box = initial_state(SimParams(n=16), _generators(0)[0])
+    start = initial_state(SimParams(n=16), seed=0)
+    pts, types, box = start.positions, start.types, start.box
     np.savez(tmp_path / "small.npz", positions=pts, types=types, box=box)
     assert main(["estimate", str(tmp_path / "small.npz"), "--calibration", str(table), "-o", str(tmp_path / "e")]) == 2
     assert "interface cells" in capsys.readouterr().err

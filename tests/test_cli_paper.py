@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -21,13 +22,39 @@ def test_prisms_and_nine_cell(tmp_path, capsys):
     assert (small["change"] / (small["gamma0"] * small["epsilon"])).to_numpy() == pytest.approx(2**0.5 - 1, rel=1e-3)
 
 
-def test_bilayer_and_dp_max_quick(tmp_path, capsys):
+def test_bilayer_and_dp_max_quick(tmp_path, capsys, saved_figures):
+    from hitgeom import paper
+
     assert main(["paper", "bilayer", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
     assert main(["paper", "dp-max", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
     fit = pd.read_csv(tmp_path / "dp_max_fit.csv").set_index("x")
     assert fit.loc["N^(-1/3)", "r2"] > fit.loc["N^(1/3)", "r2"]
-    for f in ("rose.png", "registry_map.png", "facet_areas.png", "dp_max.png"):
-        assert (tmp_path / f).stat().st_size > 5000
+    assert {"shape_index.png", "rose.png", "facet_areas.png", "heights.png", "registry_pdf.png", "curves.png",
+            "registry_map.png", "dp_max.png"} <= set(saved_figures)
+    assert all((tmp_path / f).exists() for f in saved_figures)
+    # the rose plots: one panel per quick sigma (the grid's nearest to 0, 0.3, 2), each over that
+    # sigma's interface cells
+    cells = pd.read_csv(tmp_path / "bilayer_cells.csv")
+    sigmas = sorted(cells["sigma"].unique())
+    assert len(sigmas) == 3 and sigmas[:2] == [0.0, 0.3]
+    rose = saved_figures["rose.png"]
+    assert [ax.get_title() for ax in rose.axes] == [
+        f"sigma = {sg:g} (n = {(cells['sigma'] == sg).sum()})" for sg in sigmas]
+    # the registry map is the calibration's mean registry over (s0, sigma)
+    img = saved_figures["registry_map.png"].axes[0].images[0]
+    np.testing.assert_allclose(np.asarray(img.get_array()), paper.registry_map().to_numpy(float))
+    # DP_max: the measured means against N^(1/3) and N^(-1/3), each with its fitted line
+    t = pd.read_csv(tmp_path / "dp_max.csv")
+    m = t.groupby("n")["dp"].mean()
+    dp = saved_figures["dp_max.png"]
+    for ax, name, x in zip(dp.axes, ("N^(1/3)", "N^(-1/3)"), (m.index ** (1 / 3), m.index ** (-1 / 3))):
+        assert ax.get_xlabel() == name and ax.get_ylabel() == "DP_max"
+        points, line = ax.get_lines()
+        np.testing.assert_allclose(points.get_xdata(), x)
+        np.testing.assert_allclose(points.get_ydata(), m.to_numpy())
+        row = fit.loc[name]
+        np.testing.assert_allclose(line.get_ydata(), row["slope"] * line.get_xdata() + row["intercept"])
+        assert line.get_label() == f"line, r2 = {row['r2']:.4f}"
 
 
 @pytest.mark.slow
@@ -69,11 +96,20 @@ def test_a_table_without_snapshots_is_refused_in_one_line(tmp_path, capsys):
     assert "no stored snapshots" in err and len(err.splitlines()) == 1
 
 
-def test_sorting_quick_resumes(tmp_path, capsys):
+def test_sorting_quick_resumes(tmp_path, capsys, saved_figures):
     assert main(["paper", "sorting", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
     summ = pd.read_csv(tmp_path / "sorting_summary.csv")
     assert sorted(summ["sigma"]) == [0.01, 1.0] and (summ["steps"] == 400).all()
-    assert (tmp_path / "sorting.png").stat().st_size > 5000
+    fig = saved_figures["sorting.png"]
+    log = pd.read_csv(tmp_path / "sorting_log.csv")
+    top = summ["dp_max"].iloc[0]
+    ax = fig.axes[0]  # DP / DP_max against t / tau_s, one line per sigma
+    assert ax.get_xlabel() == "t / tau_s" and ax.get_ylabel().startswith(f"DP / DP_max (DP_max = {top:.3f}, N = 64)")
+    assert [ln.get_label() for ln in ax.get_lines()] == ["sigma = 0.01", "sigma = 1"]
+    for ln, (sigma, g) in zip(ax.get_lines(), log.groupby("sigma")):
+        np.testing.assert_allclose(ln.get_xdata(), g["t_over_tau"])
+        np.testing.assert_allclose(ln.get_ydata(), g["demixing"] / top)
+    assert fig.axes[1].get_ylabel() == "MSD (l0^2)" and fig.axes[1].get_yscale() == "log"
     dom = pd.read_csv(tmp_path / "sorting_domains.csv")  # the two runs' end states, then the flat bilayer
     assert list(dom["step"]) == [400, 400, 0] and dom["sigma"].isna().tolist() == [False, False, True]
     assert (dom[["domains_0", "domains_1"]].iloc[-1] == 1).all()
@@ -82,13 +118,19 @@ def test_sorting_quick_resumes(tmp_path, capsys):
     assert (tmp_path / "runs" / "sigma-1.0000" / "checkpoint.npz").stat().st_mtime_ns == stamp
 
 
-def test_restoring_sweep_quick(tmp_path):
+def test_restoring_sweep_quick(tmp_path, saved_figures):
     assert main(["paper", "restoring", "--sweep", "-o", str(tmp_path), "--quick", "--no-progress"]) == 0
     summ = pd.read_csv(tmp_path / "restoring_sweep_summary.csv")
     assert summ["sigma"].tolist() == [0.16, 0.32] and (summ["n_states"] == 1).all()
     assert {"fraction_converged", "n_cusp", "n_hookean"} <= set(summ.columns)
     assert len(list((tmp_path / "states").glob("*.json"))) == 2
-    assert (tmp_path / "restoring_sweep.png").stat().st_size > 5000
+    ax = saved_figures["restoring_sweep.png"].axes[2]  # the fractions of the summary against sigma
+    assert ax.get_xlabel() == "sigma" and ax.get_ylabel() == "fraction"
+    for ln, col in zip(ax.get_lines(), ("fraction_converged", "fraction_cusp", "fraction_above_floor")):
+        np.testing.assert_allclose(ln.get_xdata(), summ["sigma"])
+        np.testing.assert_allclose(ln.get_ydata(), summ[col])
+    assert [ln.get_label() for ln in ax.get_lines()] == [
+        "converged (max|F| <= 0.0001)", "cusp-like cells", "f_R above the noise floor"]
 
 
 def test_bcc_constructions_quick(tmp_path):

@@ -5,7 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["hitgeom.geometry.tessellation", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run"]
+MODULES = ["hitgeom.geometry.tessellation", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run",
+           "hitgeom.sim.initial", "hitgeom.sim.io", "hitgeom.sim.minimize", "hitgeom.signatures_registry"]
 
 
 @pytest.mark.parametrize("name", MODULES)

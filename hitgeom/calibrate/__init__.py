@@ -1,5 +1,5 @@
 """Calibration: bilayer steady-state simulations over (s0, sigma), measured with
-:mod:`hitgeom.measure`, stored as tidy tables with full provenance (SPEC section 3).
+:mod:`hitgeom.measure`, stored as tidy tables with full provenance (docs/calibration.md).
 
 ::
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..measure.bootstrap import ESTIMATE_SIGNATURES
+from ..signatures_registry import ESTIMATE_SIGNATURES, SIGMA_FLOOR
 
 
 def calibration_figure(table, path=None, *, signatures=ESTIMATE_SIGNATURES + ("demixing",)):
@@ -15,8 +15,6 @@ def calibration_figure(table, path=None, *, signatures=ESTIMATE_SIGNATURES + ("d
     if path is not None:
         matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
-
-    from ..estimate.model import SIGMA_FLOOR
 
     agg = table.aggregate.sort_values(["s0", "sigma"])
     names = [k for k in signatures if f"{k}_mean" in agg.columns]

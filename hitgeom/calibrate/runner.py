@@ -18,13 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import write_text_atomic
+from ..signatures_registry import CALIBRATION_SIGNATURES
 from .campaign import RunSpec
 from .provenance import provenance
 
-#: scalar signatures stored for every snapshot (the keys of :func:`hitgeom.measure.summary`)
-SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "mean_theta_deg", "elongation", "registry",
-              "delta_z", "facet_fraction_below_min", "facet_mean_observable_area_l0", "facet_bimodality",
-              "demixing")
+#: scalar signatures stored for every snapshot (keys of :func:`hitgeom.measure.summary`; the
+#: ``calibrated`` entries of :data:`hitgeom.signatures_registry.SIGNATURES`, in table order)
+SIGNATURES = CALIBRATION_SIGNATURES
 
 
 def measure_state(positions, types, box) -> dict:
@@ -64,7 +64,7 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
     single_thread : bool
         Limit numba to one thread (one run per core is how a sweep uses a machine).
     """
-    from ..sim import Simulation
+    from ..sim import Simulation, save_state
 
     outdir = Path(outdir)
     done = result_path(outdir, spec)
@@ -95,8 +95,7 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
             raise RuntimeError(f"{spec.run_id}: simulation stopped at step {state.step}, not {target}")
         row = {"snapshot": k, "step": target, "time": target * spec.params.dt,
                **measure_state(state.positions, state.types, state.box)}
-        np.savez_compressed(work / f"snapshot_{k}.npz", positions=state.positions, types=state.types,
-                            box=state.box, step=state.step)
+        save_state(work / f"snapshot_{k}.npz", state, configuration_only=True, compressed=True, step=state.step)
         rows.append(row)
         write_text_atomic(part, json.dumps(rows))
     state = sim.state

@@ -55,7 +55,7 @@ def run(args) -> int:
     from .._json import dumps
     from ..measure import exclusions
     from ..estimate import TooFewCells, estimate
-    from ..measure.bootstrap import ESTIMATE_SIGNATURES
+    from ..signatures_registry import ESTIMATE_SIGNATURES
 
     if args.example:
         if args.stack:

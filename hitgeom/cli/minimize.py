@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
 from ._console import kernels_ready, progress, step
 from ._outputs import prepare_output
 
@@ -32,32 +30,28 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from .._atomic import atomic_set
-    from ..sim import SimParams, State, minimize
-    from ..sim.initial import initial_state
-    from ..sim.run import _generators
+    from ..sim import SimParams, State, initial_state, load_state, minimize, save_state
     from ..sim.trajectory import append_frames, frame_of
 
     out = prepare_output(args.output, OUTPUTS, overwrite=args.overwrite)
     src = Path(args.config)
     if src.is_dir():
         params = SimParams.from_toml(src / "params.toml")
-        with np.load(src / "checkpoint.npz") as d:
-            points, types, box = d["positions"], d["types"], d["box"]
+        start = load_state(src / "checkpoint.npz")
     else:
         params = SimParams.from_toml(src)
-        points, types, box = initial_state(params, _generators(params.seed)[0])
+        start = initial_state(params)
+    points, types, box = start.positions, start.types, start.box
     kernels_ready(args)
     with step(args, f"{args.method} minimisation"):
         res = minimize(points, types, box, s0=params.s0, sigma=params.sigma, kv=params.kv,
                        method=args.method, ftol=args.ftol, max_iter=args.max_iter, progress=progress(args))
-    state = State(positions=res.points, images=np.zeros((len(types), 3), dtype=np.int64),
-                  polarity=np.zeros((len(types), 3)), types=np.asarray(types), box=np.asarray(box))
+    state = State.from_configuration(res.points, types, box)
     report = {"converged": res.converged, "message": res.message, "method": res.method,
               "energy": res.energy, "energy_per_cell": res.energy_per_cell, "max_force": res.max_force,
               "n_evaluations": res.n_evaluations, "params": params.to_dict()}
     with atomic_set(out, OUTPUTS) as files:  # all three or none
-        with open(files.path("minimized.npz"), "wb") as fh:
-            np.savez(fh, positions=res.points, types=types, box=box)
+        save_state(files.path("minimized.npz"), state, configuration_only=True)
         append_frames(files.path("minimized.gsd"), [frame_of(state)])
         files.path("result.json").write_text(json.dumps(report, indent=2))
     print(json.dumps({k: report[k] for k in ("converged", "message", "energy_per_cell", "max_force")}, indent=2))

@@ -48,10 +48,9 @@ def run(args) -> int:
             raise ValueError(f"{out} already holds a run: continue it with --resume, replace it with --overwrite, "
                              "or choose another -o")
         if found and args.overwrite:
-            from ..sim.initial import initial_state
-            from ..sim.run import _generators
+            from ..sim import initial_state
 
-            initial_state(params, _generators(params.seed)[0])  # a config it refuses keeps the earlier run
+            initial_state(params)  # a config it refuses keeps the earlier run
             for name in found:
                 (out / name).unlink()
         sim = Simulation(params, out, progress=progress(args))

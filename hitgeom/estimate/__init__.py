@@ -1,5 +1,5 @@
 """Estimate the heterotypic interfacial tension of a tissue by inverting calibration curves
-(SPEC section 3)::
+(docs/estimate.md)::
 
     from hitgeom import measure, estimate
     tissue = measure.from_labels(labels, spacing, types="types.csv")

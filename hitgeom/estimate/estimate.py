@@ -10,12 +10,14 @@ from scipy.stats import chi2 as chi2_dist
 
 from ..calibrate.label_path import (COARSE_VOXELS_PER_L0, MAX_VOXELS_PER_L0, Resolution, is_cached,
                                     label_path_table, orientation_weights)
+from ..calibrate.no_tension import no_tension_readings
 from ..calibrate.table import CalibrationTable, default_table_path
-from ..measure.bootstrap import ESTIMATE_SIGNATURES, signature_samples
+from ..measure.bootstrap import signature_samples
 from ..measure.model_free import model_free_readings
 from ..measure.signatures import A_MIN, exclusions, interface_cells, interface_normals
 from ..measure.summary import summary
-from .model import CalibrationModel, from_u
+from ..signatures_registry import ESTIMATE_SIGNATURES, from_u
+from .model import CalibrationModel
 from .posterior import DETECTION_DCHI2, log_likelihood, signature_variance, summarize_1d
 from .result import EstimateResult, TooFewCells
 from .systematics import label_systematics
@@ -28,6 +30,9 @@ FEW_INTERFACE_CELLS = 60
 #: departure from the no-tension calibration (in standard deviations) above which a signature
 #: is said to respond, as tension would move it or against
 RESPONSE_Z = 2.0
+#: a model-free reading shows a tense interface when its 95 % interval lies above the largest value
+#: of the calibration's untensed tissues by this many of their standard deviations
+TENSE_MARGIN_SD = 3.0
 
 
 def load_calibration(calibration=None, names=ESTIMATE_SIGNATURES) -> CalibrationTable:
@@ -154,7 +159,27 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     syst = None if systematics is None else [float(systematics.get(k, 0.0)) for k in names]
     result = infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
                    counts=counts)
-    return dataclasses.replace(result, model_free=_model_free(tissue, n_boot, seed))
+    model_free = _model_free(tissue, n_boot, seed)
+    return dataclasses.replace(result, model_free=model_free,
+                               tense_readings=_tense_readings(model_free, load_calibration(calibration).path))
+
+
+def _tense_readings(model_free, table_dir) -> tuple:
+    """The model-free readings whose 95 % interval lies above every untensed tissue of the
+    calibration (beyond their largest value by :data:`TENSE_MARGIN_SD` of their spread), with
+    what those tissues read: (reading, value, ci_low, untensed max) tuples."""
+    if model_free is None or table_dir is None:
+        return ()
+    try:
+        ref = no_tension_readings(table_dir)
+    except ValueError:
+        return ()
+    out = []
+    for r in model_free.itertuples():
+        lim = ref.get(r.reading)
+        if lim and np.isfinite(r.ci_low) and r.ci_low > lim["max"] + TENSE_MARGIN_SD * lim["sd"]:
+            out.append((r.reading, float(r.value), float(r.ci_low), float(lim["max"])))
+    return tuple(out)
 
 
 def _model_free(tissue, n_boot: int, seed: int):

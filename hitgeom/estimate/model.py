@@ -15,18 +15,8 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from ..calibrate.table import CalibrationTable
-
-#: sigma is interpolated in u = log10(sigma + SIGMA_FLOOR): log-like above ~0.05, finite at
-#: sigma = 0 (u = -2), where the tension is far below anything the signatures resolve
-SIGMA_FLOOR = 0.01
-
-
-def to_u(sigma):
-    return np.log10(np.asarray(sigma, float) + SIGMA_FLOOR)
-
-
-def from_u(u):
-    return np.maximum(10.0 ** np.asarray(u, float) - SIGMA_FLOOR, 0.0)
+# the sigma transform is defined in hitgeom.signatures_registry; re-exported here, where it was public first
+from ..signatures_registry import SIGMA_FLOOR, from_u, to_u  # noqa: F401
 
 
 def _interp2(s0, u, values, s0_new, u_new):

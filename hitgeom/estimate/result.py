@@ -7,13 +7,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .model import SIGMA_FLOOR
+from ..signatures_registry import SIGMA_FLOOR
 
 #: consistency p-value below which a tissue is reported unlike the calibrated model rather than
 #: given a tension: 1 in 1000 of the model's own tissues would be; none of the 280 estimates of
 #: held-out model runs through the seven realistic label paths is (smallest p 0.009), while a
 #: tense sphere is (p ~ 1e-40; docs/validation.md)
 UNLIKE_MODEL_P = 1e-3
+#: model-free readings showing a tense interface that make a "below detection" tissue unlike the
+#: model
+TENSE_READINGS = 2
 
 
 def model_free_record(readings: pd.DataFrame | None) -> dict | None:
@@ -47,9 +50,10 @@ class TooFewCells(ValueError):
                 "exclusions": self.exclusions, "model_free": model_free_record(self.model_free)}
 
 
-@dataclass
+@dataclass(frozen=True)
 class EstimateResult:
-    """The posterior of sigma (and s0) for one tissue.
+    """The posterior of sigma (and s0) for one tissue (read-only: a changed copy is
+    ``dataclasses.replace(result, ...)``).
 
     Attributes
     ----------
@@ -71,6 +75,10 @@ class EstimateResult:
     model_free : DataFrame or None
         The model-free readings of the tissue (:func:`hitgeom.measure.model_free_readings`):
         each with its value, interval and how it moves with tension.
+    tense_readings : tuple
+        The model-free readings that show the interface tense: their 95 % interval lies above
+        every untensed tissue of the calibration ((reading, value, ci_low, untensed max) each).
+        Two of them make a "below detection" tissue unlike the model.
     """
 
     sigma: dict
@@ -92,15 +100,22 @@ class EstimateResult:
     model: object = field(repr=False, default=None)
     systematics: np.ndarray | None = None
     model_free: pd.DataFrame | None = None
+    tense_readings: tuple = ()
 
     @property
     def verdict(self) -> str:
         """What the estimate says, in one word: ``unlike_model`` (the signatures disagree with
         each other beyond what the model allows: consistency p < :data:`UNLIKE_MODEL_P`; no
         tension is read off), ``below_detection`` or ``estimate``."""
-        if self.consistency["p_value"] < UNLIKE_MODEL_P:
+        if self.consistency["p_value"] < UNLIKE_MODEL_P or self._tense_yet_undetected:
             return "unlike_model"
         return "below_detection" if self.sigma["below_detection"] else "estimate"
+
+    @property
+    def _tense_yet_undetected(self) -> bool:
+        """The calibrated signatures read no tension while two model-free readings or more show
+        the interface tense: the tissue is unlike the model, not untensed."""
+        return bool(self.sigma["below_detection"]) and len(self.tense_readings) >= TENSE_READINGS
 
     @property
     def statement(self) -> str:
@@ -108,8 +123,15 @@ class EstimateResult:
         s = self.sigma
         if self.verdict == "unlike_model":
             c = self.consistency
-            text = (f"unlike the calibrated model: the signatures disagree with each other (chi2 = {c['chi2']:.0f} "
-                    f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no tension of the model describes this tissue")
+            if c["p_value"] < UNLIKE_MODEL_P:
+                text = (f"unlike the calibrated model: the signatures disagree with each other (chi2 = {c['chi2']:.0f} "
+                        f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no tension of the model describes this "
+                        "tissue")
+            else:
+                tense = ", ".join(f"{k} {v:.3g} (95 % above {lo:.3g}; untensed model tissues at most {m:.3g})"
+                                  for k, v, lo, m in self.tense_readings)
+                text = (f"unlike the calibrated model: its signatures read no tension (sigma < {s['upper95']:.3g} at "
+                        f"95 %), yet the interface is tense by the model-free readings: {tense}")
             responses = self.responses()
             if responses:
                 text += "; " + responses
@@ -143,6 +165,8 @@ class EstimateResult:
                                 for k, v in r.items() if k != "signature"}
                for r in self.per_signature.to_dict("records")}
         return {"verdict": self.verdict, "statement": self.statement, "sigma": self.sigma, "s0": self.s0,
+                "tense_readings": [{"reading": k, "value": v, "ci95_low": lo, "untensed_max": m}
+                                   for k, v, lo, m in self.tense_readings],
                 "units": {"sigma": "model energy per l0^2 (k_v = 1, unit mean cell volume)", "s0": "dimensionless",
                           "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
                 "n_interface_cells": self.n_interface_cells, "counts": self.counts,

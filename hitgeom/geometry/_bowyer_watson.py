@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import sub, tet_terms
+from ._simplex import sub, tet_terms
 
 OK = 0
 FAIL_WALK = 1
@@ -359,8 +359,8 @@ def morton_order(X, lo, span, bits):
 def reorder(V, S, NB, C, R2, n_tets, lo, span):
     """Renumber the live tetrahedra along a Morton curve of their centroids (clamped to the box
     ``lo`` + ``span``), so that neighbours sit close in memory: the passes that walk rings and
-    faces then hit the cache (facet rings of N = 4096 points: 6.9 -> 3.9 ms). Returns the new
-    number of every old tetrahedron."""
+    faces then hit the cache (facet rings of N = 4096 points: 3.9 ms in this order, 6.9 ms
+    without it). Returns the new number of every old tetrahedron."""
     cen = np.empty((n_tets, 3))
     for t in range(n_tets):
         for x in range(3):

@@ -20,7 +20,7 @@ from numba import njit
 from ._bowyer_watson import _circumsphere, _flat_scale, _orient
 from ._bowyer_watson import fill_holes as _fill_holes
 from ._bowyer_watson import relink as _relink
-from ._kernels import _EDGE_A, _EDGE_B
+from ._simplex import _EDGE_A, _EDGE_B
 
 OK = 0
 FAIL_STUCK = 3
@@ -28,11 +28,6 @@ FAIL_CAPACITY = 4
 
 #: relative margin of the in-sphere test (a point closer to the sphere counts as on it)
 _INSPHERE_RTOL = 1e-12
-
-
-@njit(cache=True, inline="always")
-def _real(S, t):
-    return S[t, 0] >= 4 and S[t, 1] >= 4 and S[t, 2] >= 4 and S[t, 3] >= 4
 
 
 @njit(cache=True, inline="always")

@@ -11,10 +11,10 @@ around the damage is cut out and filled again with the Delaunay tetrahedra of it
    region like any other (the four are fixed points, ~20 extents away), but their stars are
    not grown (each is the whole hull). That mends the flat slivers on the hull of the image
    shell, which a registered interface's images make and which turn inside out step after
-   step (N = 4096 at sigma = 1, steady state: ~170 damaged tetrahedra per step; in an
-   instrumented run of the previous rule, 11 of 13 failed repairs had a face on the hull). Damage is taken one
-   cluster at a time (the damaged tetrahedra whose star regions touch), then all that is left
-   at once;
+   step (N = 4096 at sigma = 1, steady state: ~170 damaged tetrahedra per step; with the
+   super-vertices' tetrahedra kept out of the regions, 11 of 13 failed repairs of an
+   instrumented run had a face on the hull). Damage is taken one cluster at a time (the
+   damaged tetrahedra whose star regions touch), then all that is left at once;
 2. the Delaunay triangulation of R's vertices is built afresh (Bowyer-Watson);
 3. each boundary face of R (a face shared with a tetrahedron outside, which is intact) must be
    a face of that triangulation; its tetrahedron on the inner side (opposite the outside

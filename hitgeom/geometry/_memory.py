@@ -3,7 +3,7 @@
 A kinetic step allocates and frees the same few megabytes every time (facet rings, the flip
 stack, the geometry's outputs). With glibc's default, dynamic thresholds the freed top of the
 heap goes back to the kernel after each step and the next step's arrays page-fault it in again:
-at N = 4096 that was 5.3 s of system time in 45 s, and 30.1 ms per step against 22.9 ms with
+at N = 4096 that costs 5.3 s of system time in 45 s, 30.1 ms per step against 22.9 ms with
 the thresholds fixed (``python benchmarks/profile_step.py --n 4096 --warmup 1500 --steps 10
 --repeat 3``, run with and without ``MALLOC_MMAP_THRESHOLD_`` / ``MALLOC_TRIM_THRESHOLD_``).
 :func:`retain_freed_memory` fixes them through ``mallopt``, once per process, when a kinetic

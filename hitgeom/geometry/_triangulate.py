@@ -9,7 +9,7 @@ from numba import njit
 from scipy.spatial import Delaunay, QhullError
 
 from . import _bowyer_watson as BW
-from . import _kernels as K
+from . import _simplex, _verify
 from ._images import image_shell
 from ._validate import GeometryError, find_coincident
 
@@ -153,11 +153,11 @@ class BWState:
 
 def check_state(st: BWState, points, box, present: bool, table=NO_TABLE, layers: int = 0,
                 lo=None, hi=None, nc=None):
-    """The circumsphere verification of a live state (see ``K.shell_violations``); ``nc`` is
+    """The circumsphere verification of a live state (see ``_verify.shell_violations``); ``nc`` is
     the search grid, ``_grid(box, n)`` unless given."""
     n = points.shape[0]
     nc = _grid(box, n) if nc is None else nc
-    return K.shell_violations(st.V, points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi,
+    return _verify.shell_violations(st.V, points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi,
                               st.S[: st.n_tets], st.C[: st.n_tets], IDENTITY, 4, n, int(max(64, 8 * nc.prod())),
                               present, table, layers, st.R2[: st.n_tets])
 
@@ -234,8 +234,8 @@ def triangulation_of(st: BWState) -> Triangulation:
     (see :func:`_strip_super`)."""
     S2, NB2 = _strip_super(st.S, st.NB, st.n_tets, st.n_points)
     P = st.V[4:].copy()  # the live state moves its points in place: a tessellation keeps its own
-    H, U, D, E = K.circumcentres(P, S2)
-    src = K.flat_sources(S2, NB2, D, E, FLAT_TOL)
+    H, U, D, E = _simplex.circumcentres(P, S2)
+    src = _simplex.flat_sources(S2, NB2, D, E, FLAT_TOL)
     return _finish(P, st.idx, st.shifts, S2, NB2, H, U, src, st.width, "bowyer-watson", st.n_added)
 
 
@@ -275,9 +275,9 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
     for _ in range(MAX_TRIES):
         P, idx, shifts, lo, hi = image_shell(points, box, width)
         S, NB, opts = _qhull(P, points, box)
-        H, U, D, E = K.circumcentres(P, S)
-        src = K.flat_sources(S, NB, D, E, FLAT_TOL)
-        n_bad, _, _ = K.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False,
+        H, U, D, E = _simplex.circumcentres(P, S)
+        src = _simplex.flat_sources(S, NB, D, E, FLAT_TOL)
+        n_bad, _, _ = _verify.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False,
                                           NO_TABLE, 0, NO_RADII)
         # an original on the hull of the extended set (a void in the padding, as when all points
         # of a tiny box sit at one end) has an open star that no circumsphere test can see

@@ -1,4 +1,5 @@
-"""Input validation for the geometry core: points, box, wrapping."""
+"""Input validation for the geometry core: points, box, wrapping (:func:`as_box` and :func:`wrap`
+are public, as ``hitgeom.geometry.as_box`` and ``hitgeom.geometry.wrap``)."""
 
 from __future__ import annotations
 
@@ -13,17 +14,30 @@ class GeometryError(ValueError):
 
 
 def as_box(box) -> np.ndarray:
-    """Return the periodic box as a (3,) float64 array of side lengths.
+    """Validate a periodic box and return its side lengths.
 
     Parameters
     ----------
-    box : float or sequence of 3 floats
-        Cubic side length, or (Lx, Ly, Lz), in the units of the points.
+    box : float or (3,) array_like of float
+        Cubic side length L, or the side lengths (Lx, Ly, Lz), in the units of the points.
+
+    Returns
+    -------
+    (3,) float64 ndarray
+        The side lengths (Lx, Ly, Lz).
 
     Raises
     ------
     ValueError
-        If the box is not a scalar or three numbers, or a side is not a positive finite number.
+        If the box is neither one number nor three, or a side is not a positive finite number.
+
+    Examples
+    --------
+    >>> from hitgeom.geometry import as_box
+    >>> as_box(4.0)
+    array([4., 4., 4.])
+    >>> as_box([2, 3, 4.5])
+    array([2. , 3. , 4.5])
     """
     arr = np.asarray(box, dtype=float)
     if arr.ndim == 0:
@@ -57,11 +71,40 @@ def as_points(points) -> np.ndarray:
     return arr
 
 
-def wrap(points: np.ndarray, box: np.ndarray) -> np.ndarray:
-    """Wrap points into the half-open box [0, L) along each axis."""
-    out = np.mod(points, box)
-    # np.mod can return exactly L for tiny negative inputs (rounding): fold those to 0.
-    out[out >= box] = 0.0
+def wrap(points, box) -> np.ndarray:
+    """Wrap points into the periodic box, into [0, L) along each axis.
+
+    Parameters
+    ----------
+    points : (..., 3) array_like of float
+        Positions, one row per point (a single (3,) point works too), in the units of the box.
+    box : float or (3,) array_like of float
+        Cubic side length or (Lx, Ly, Lz), as for :func:`as_box`.
+
+    Returns
+    -------
+    (..., 3) float64 ndarray
+        A new array, every coordinate in [0, L): ``x mod L``, with the values that rounding
+        would put exactly on L (tiny negative inputs) folded to 0.
+
+    Raises
+    ------
+    ValueError
+        If the last axis of ``points`` is not 3, or the box is not valid (:func:`as_box`).
+
+    Examples
+    --------
+    >>> from hitgeom.geometry import wrap
+    >>> wrap([[-0.5, 4.5, 2.0]], 4.0)
+    array([[3.5, 0.5, 2. ]])
+    """
+    b = as_box(box)
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim == 0 or p.shape[-1] != 3:
+        raise ValueError(f"points must have shape (..., 3), one row per point (x y z); got {p.shape}")
+    out = np.mod(p, b)
+    # np.mod returns exactly L for tiny negative inputs (rounding): those belong at 0
+    out[out >= b] = 0.0
     return out
 
 

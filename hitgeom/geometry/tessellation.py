@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels as K
+from . import _gradients, _moments, _rings
+from ._arrays import Facets, Mesh
 from ._triangulate import triangulate
 from ._validate import GeometryError, as_box, as_points, wrap
 from .sparse import SparseGradient
@@ -34,7 +35,11 @@ class Tessellation:
     Attributes
     ----------
     points : (N, 3) float ndarray
-        The points wrapped into [0, L).
+        The points in the tessellation's frame, to which facet shifts, centroids, facet centroids
+        and vertices refer. From :func:`tessellate` they are wrapped into [0, L). From a
+        :class:`~hitgeom.geometry.kinetic.KineticTriangulation` they are the engine's
+        continuously moved positions, periodic images of the points passed in that may lie up to
+        ``kinetic.DRIFT_LIMIT`` mean spacings outside the box; ``wrap(points, box)`` wraps them.
     box : (3,) float ndarray
         Box side lengths (Lx, Ly, Lz).
     volumes : (N,) float ndarray
@@ -92,11 +97,12 @@ class Tessellation:
                 "precision (perturb it slightly)"
             )
         self._tri = tri
-        fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf = built
-        self._fa, self._fb, self._ptr, self._ring = fa, fb, ptr, ring
-        self._avec = avec
-        self._facet_areas = _readonly(area)
-        self._facet_centroids = _readonly(cen)
+        mesh, facets, nrm, vol, surf, nf = built
+        self._mesh, self._facets = mesh, facets
+        fa, fb, self._ptr, self._ring = facets.fa, facets.fb, facets.ptr, facets.ring
+        self._fb = fb
+        self._facet_areas = _readonly(facets.area)
+        self._facet_centroids = _readonly(facets.cen)
         self._facet_normals = _readonly(nrm)
         pairs = np.empty((len(fa), 2), dtype=np.int64)
         pairs[:, 0] = fa
@@ -115,21 +121,23 @@ class Tessellation:
         """Facets and cells from a triangulation; None if the cells do not fill the box to
         relative precision ``rtol``."""
         n = self._points.shape[0]
-        fa, fb, ptr, ring, n_open = K.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
+        fa, fb, ptr, ring, n_open = _rings.facet_rings(tri.S, tri.NB, n, tri.idx, tri.shifts)
         if n_open:
             return None
-        avec, area, cen, nrm = K.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
-        vol, surf, nf, _, _ = K.cell_moments(
-            tri.P, tri.H, tri.src, tri.idx, fa, fb, ptr, ring, avec, area, cen, n, self._zero_tol, False
-        )
+        avec, area, cen, nrm = _moments.facet_geometry(tri.P, tri.H, tri.src, fa, fb, ptr, ring)
+        mesh = Mesh(tri.P, tri.idx, tri.S, tri.H, tri.U, tri.src)
+        facets = Facets(fa, fb, ptr, ring, avec, area, cen)
+        vol, surf, nf, _, _ = _moments.cell_moments(mesh, facets, n, self._zero_tol, False)
         box_volume = float(np.prod(self._box))
         if not (vol > 0).all() or abs(vol.sum() - box_volume) > rtol * box_volume:
             return None
-        return fa, fb, ptr, ring, avec, area, cen, nrm, vol, surf, nf
+        return mesh, facets, nrm, vol, surf, nf
 
     # ------------------------------------------------------------------ basic data
     @property
     def points(self) -> np.ndarray:
+        """(N, 3) points in the tessellation's frame: wrapped into [0, L) by :func:`tessellate`,
+        the drifted frame of a kinetic engine otherwise (see the class docstring)."""
         return self._points
 
     @property
@@ -165,11 +173,7 @@ class Tessellation:
     def _cell_moments(self):
         """Centroids and gyration tensors, computed on first use (forces do not need them)."""
         if self._moments is None:
-            tri = self._tri
-            vol, _, _, m1, m2 = K.cell_moments(
-                tri.P, tri.H, tri.src, tri.idx, self._fa, self._fb, self._ptr, self._ring, self._avec,
-                self._facet_areas, self._facet_centroids, self.n_cells, self._zero_tol, True,
-            )
+            vol, _, _, m1, m2 = _moments.cell_moments(self._mesh, self._facets, self.n_cells, self._zero_tol, True)
             c = m1 / vol[:, None]
             self._moments = (_readonly(self._points + c),
                              _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :]))
@@ -294,13 +298,9 @@ class Tessellation:
     # ------------------------------------------------------------------ gradients
     def _gradients(self):
         if self._grad is None:
-            tri = self._tri
             n = self.n_cells
-            vr, vc, vv = K.volume_gradient(tri.P, tri.idx, self._fa, self._fb, self._facet_areas, self._facet_centroids)
-            ar, ac, av = K.facet_area_gradient(
-                tri.P, tri.H, tri.U, tri.S, tri.src, tri.idx, self._ptr, self._ring,
-                self._avec, self._facet_areas, self._zero_tol,
-            )
+            vr, vc, vv = _gradients.volume_gradient(self._mesh, self._facets)
+            ar, ac, av = _gradients.facet_area_gradient(self._mesh, self._facets, self._zero_tol)
             self._grad = (
                 SparseGradient(_readonly(vr), _readonly(vc), _readonly(vv), (n, n)),
                 SparseGradient(_readonly(ar), _readonly(ac), _readonly(av), (self.n_facets, n)),
@@ -359,11 +359,7 @@ class Tessellation:
         wv = arr(volume_weights, n, "volume_weights")
         ws = arr(area_weights, n, "area_weights")
         wf = arr(facet_weights, f, "facet_weights")
-        tri = self._tri
-        return K.weighted_gradient(
-            tri.P, tri.H, tri.U, tri.S, tri.src, tri.idx, self._fa, self._fb, self._ptr, self._ring,
-            self._avec, self._facet_areas, self._facet_centroids, self._zero_tol, wv, ws, wf, n,
-        )
+        return _gradients.weighted_gradient(self._mesh, self._facets, self._zero_tol, wv, ws, wf, n)
 
     # ------------------------------------------------------------------ tables
     def cell_table(self):

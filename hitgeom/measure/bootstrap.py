@@ -13,14 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..signatures_registry import ESTIMATE_SIGNATURES
 from . import signatures as sig
 from .tissue import Tissue
 
-#: the signatures an estimate combines by default (``facet_bimodality`` and ``demixing`` are
-#: measured but not used: the first is a noisy shape statistic of the same areas, the second
-#: says how sorted a tissue is, not how tense its interface is)
-ESTIMATE_SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "elongation", "registry", "delta_z",
-                       "facet_fraction_below_min", "facet_mean_observable_area_l0")
+# ESTIMATE_SIGNATURES (the signatures an estimate combines by default) is defined in
+# hitgeom.signatures_registry and re-exported here, where it was public first
 
 
 #: when some cells have no reliable surface (:func:`~hitgeom.measure.shape_index`), the fewest

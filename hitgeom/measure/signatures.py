@@ -1,4 +1,4 @@
-"""The geometric signatures of heterotypic interfacial tension (SPEC section 2).
+"""The geometric signatures of heterotypic interfacial tension (the paper's, defined in docs/measure.md).
 
 Every function takes a :class:`~hitgeom.measure.Tissue` first and its options as keywords, and
 returns a tidy pandas table (one row per cell or per facet); :func:`summary` turns them into
@@ -18,7 +18,7 @@ from .tissue import Tissue
 #: it open; 0.05 l0^2 is ~7 voxel faces at 12 voxels per cell length)
 A_MIN = 0.05
 #: default radius of the neighbourhood whose heterotypic facets give the local interface normal,
-#: in units of l0 (SPEC: about 2 l0)
+#: in units of l0 (about two cells, so that curved interfaces are followed)
 NORMAL_RADIUS = 2.0
 
 

@@ -92,7 +92,7 @@ def domain_structure(points, types, box) -> dict:
     from scipy.sparse.csgraph import connected_components
 
     from ..geometry import tessellate
-    from ..geometry._validate import wrap
+    from ..geometry import wrap
     from ..sim.observables import demixing
 
     box = np.asarray(box, float).reshape(3)

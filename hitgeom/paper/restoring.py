@@ -214,35 +214,30 @@ def fire_trace(points, types, box, *, s0: float, sigma: float, max_iter: int = 1
     """
     import time
 
-    from ..geometry._validate import as_box, wrap
+    from ..geometry import as_box, wrap
+    from ..sim import VoronoiObjective, fire
     from ..sim.energy import as_types
-    from ..sim.minimize import _fire, _Objective
-
-    rows, t0 = [], time.perf_counter()
-
-    class _Recorder(_Objective):
-        slowest = 0.0
-
-        def __call__(self, x):
-            t1 = time.perf_counter()
-            e, f = super().__call__(x)
-            self.slowest = max(self.slowest, time.perf_counter() - t1)
-            if (self.n_eval - 1) % every == 0:
-                fn = np.linalg.norm(f.reshape(-1, 3), axis=1)
-                rows.append({"iteration": self.n_eval - 1, "energy_per_cell": e / len(fn),
-                             "max_force": float(np.abs(f).max()), "rms_force": float(np.sqrt(np.mean(fn**2))),
-                             "seconds": time.perf_counter() - t0, "eval_ms_max": 1e3 * self.slowest})
-                self.slowest = 0.0
-            return e, f
 
     b = as_box(box)
     p0 = wrap(np.asarray(points, float).reshape(-1, 3), b)
-    engine = None
-    if kinetic:
-        from ..geometry.kinetic import KineticTriangulation
+    energy = VoronoiObjective(as_types(types, len(p0)), b, s0=s0, sigma=sigma, kinetic=kinetic)
+    rows, t0 = [], time.perf_counter()
+    slowest = 0.0
 
-        engine = KineticTriangulation(b)
-    _fire(_Recorder(as_types(types, len(p0)), b, s0, sigma, 1.0, None, engine), p0.ravel(), ftol, max_iter)
+    def recorded(x):
+        nonlocal slowest
+        t1 = time.perf_counter()
+        e, f = energy(x)
+        slowest = max(slowest, time.perf_counter() - t1)
+        if (energy.n_evaluations - 1) % every == 0:
+            fn = np.linalg.norm(f.reshape(-1, 3), axis=1)
+            rows.append({"iteration": energy.n_evaluations - 1, "energy_per_cell": e / len(fn),
+                         "max_force": float(np.abs(f).max()), "rms_force": float(np.sqrt(np.mean(fn**2))),
+                         "seconds": time.perf_counter() - t0, "eval_ms_max": 1e3 * slowest})
+            slowest = 0.0
+        return e, f
+
+    fire(recorded, p0.ravel(), ftol=ftol, max_iter=max_iter)
     return pd.DataFrame(rows)
 
 
@@ -415,8 +410,7 @@ def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n
     import time
     from pathlib import Path
 
-    from .._atomic import atomic_path
-    from ..sim import Simulation
+    from ..sim import Simulation, save_state
 
     t0 = time.perf_counter()
     outdir = Path(outdir)
@@ -448,9 +442,8 @@ def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n
                 if sim.state.step < at:
                     break
                 s = sim.state
-                with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-                    np.savez(fh, positions=s.positions, types=s.types, box=s.box, step=s.step, s0=prm.s0,
-                             sigma=prm.sigma, n=prm.n, seed=prm.seed)
+                save_state(path, s, configuration_only=True, step=s.step, s0=prm.s0, sigma=prm.sigma, n=prm.n,
+                           seed=prm.seed)
             with np.load(path) as d:
                 stored = {"n": int(d["n"]), "s0": float(d["s0"])}
             if stored != {"n": prm.n, "s0": prm.s0}:
@@ -523,6 +516,7 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     from pathlib import Path
 
     from .._atomic import atomic_path, write_text_atomic
+    from ..sim import State, load_state, save_state
 
     t0 = time.perf_counter()
     if states is None:
@@ -539,17 +533,16 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
             continue
         if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
             break
-        d = np.load(st.path)
+        d = load_state(st.path)
         t1 = time.perf_counter()
-        row, fr, pts = _minimise_and_probe(d["positions"], d["types"], d["box"], s0=s0, sigma=st.sigma, ftol=ftol,
+        row, fr, pts = _minimise_and_probe(d.positions, d.types, d.box, s0=s0, sigma=st.sigma, ftol=ftol,
                                            max_iter=max_iter, epsilons=epsilons, n_cells=n_cells,
                                            seed=int(st.snapshot))
         key = {"state": st.state, "sigma": st.sigma, "grid_sigma": st.grid_sigma, "run_id": st.run_id,
                "snapshot": int(st.snapshot), "s0": s0}
         with atomic_path(sdir / f"{st.state}.forces.csv") as tmp:
             fr.assign(**key).to_csv(tmp, index=False)
-        with atomic_path(sdir / f"{st.state}.npz") as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, positions=pts, types=d["types"], box=d["box"])
+        save_state(sdir / f"{st.state}.npz", State.from_configuration(pts, d.types, d.box), configuration_only=True)
         write_text_atomic(sdir / f"{st.state}.json",
                           json.dumps({**key, **row, "ftol": ftol, "max_iter": max_iter,
                                       "seconds": time.perf_counter() - t1}, indent=1))

@@ -3,21 +3,27 @@
 - :func:`energy_and_forces`: energy (paper eq. 1) and analytic forces.
 - :class:`SimParams`: validated parameters, loadable from TOML.
 - :class:`State`, :func:`step`: overdamped self-propelled dynamics as a pure step function.
-- :func:`minimize`: FIRE, CG and L-BFGS to a stated force tolerance.
-- :func:`initial_state`, :func:`lattice`, :func:`assign_types`: the paper's initial states.
+- :func:`minimize`: FIRE, CG and L-BFGS to a stated force tolerance; :func:`fire` minimises any
+  objective, :class:`VoronoiObjective` is the model's energy as one.
+- :func:`initial_state` (a :class:`State` from params and a seed), :func:`initial_configuration`,
+  :func:`lattice`, :func:`assign_types`: the paper's initial states; :func:`dynamics_generator`
+  the random stream a run steps with.
+- :func:`save_state`, :func:`load_state`: states and configurations as npz files.
 - :class:`Simulation`: a run with logs, a GSD trajectory and checkpoints that resume exactly.
 """
 
 from .dynamics import State, StepInfo, rotate_polarity, step
 from .energy import energy_and_forces, energy_of, heterotypic
-from .initial import assign_types, initial_state, lattice
-from .minimize import MinimizeResult, minimize
+from .initial import assign_types, dynamics_generator, initial_configuration, initial_state, lattice
+from .io import load_state, save_state
+from .minimize import FireResult, MinimizeResult, VoronoiObjective, fire, minimize
 from .observables import demixing, mean_square_displacement
 from .params import SimParams
 from .run import Simulation
 
 __all__ = [
-    "MinimizeResult", "SimParams", "Simulation", "State", "StepInfo", "assign_types", "demixing",
-    "energy_and_forces", "energy_of", "heterotypic", "initial_state", "lattice",
-    "mean_square_displacement", "minimize", "rotate_polarity", "step",
+    "FireResult", "MinimizeResult", "SimParams", "Simulation", "State", "StepInfo", "VoronoiObjective",
+    "assign_types", "demixing", "dynamics_generator", "energy_and_forces", "energy_of", "fire", "heterotypic",
+    "initial_configuration", "initial_state", "lattice", "load_state", "mean_square_displacement", "minimize",
+    "rotate_polarity", "save_state", "step",
 ]

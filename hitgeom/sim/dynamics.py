@@ -45,6 +45,30 @@ class State:
     step: int = 0
     time: float = 0.0
 
+    @classmethod
+    def from_configuration(cls, positions, types, box, *, step: int = 0, time: float = 0.0) -> "State":
+        """A state at rest from a configuration alone (a minimised or stored one).
+
+        Parameters
+        ----------
+        positions : (N, 3) array_like
+            Cell centres in [0, L), units of the mean cell volume^(1/3).
+        types : (N,) array_like of int
+        box : (3,) array_like
+            Box sides L, same unit.
+        step : int, optional
+        time : float, optional
+            In units of the time step's unit (``step * dt`` for a run).
+
+        Returns
+        -------
+        State
+            No box crossings (``images`` zero) and zero polarity (no self-propulsion drawn).
+        """
+        p = np.asarray(positions, float).reshape(-1, 3)
+        return cls(positions=p, images=np.zeros((len(p), 3), dtype=np.int64), polarity=np.zeros((len(p), 3)),
+                   types=np.asarray(types), box=np.asarray(box, float), step=int(step), time=float(time))
+
     @property
     def unwrapped(self) -> np.ndarray:
         return self.positions + self.images * self.box

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import data
+from .dynamics import State, random_unit_vectors
 from .params import SimParams
 
 
@@ -82,8 +83,48 @@ def assign_types(points: np.ndarray, box: np.ndarray, rule: str, rng: np.random.
     return types
 
 
-def initial_state(params: SimParams, rng: np.random.Generator):
-    """Positions, types and box of the initial state that ``params`` names."""
+def _generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The two independent streams of a run: (initial state, dynamics)."""
+    init, dyn = np.random.SeedSequence(seed).spawn(2)
+    return np.random.Generator(np.random.PCG64(init)), np.random.Generator(np.random.PCG64(dyn))
+
+
+def dynamics_generator(seed: int) -> np.random.Generator:
+    """The random generator a run of seed ``seed`` steps with (independent of the one that drew
+    its initial state), as :class:`~hitgeom.sim.Simulation` does.
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed (:attr:`SimParams.seed`).
+
+    Returns
+    -------
+    numpy.random.Generator
+        Pass it to :func:`~hitgeom.sim.step`; stepping :func:`initial_state` with it reproduces
+        the run's trajectory.
+    """
+    return _generators(seed)[1]
+
+
+def initial_configuration(params: SimParams, rng: np.random.Generator):
+    """Positions, types and box of the initial state that ``params`` names.
+
+    Parameters
+    ----------
+    params : SimParams
+    rng : numpy.random.Generator
+        Draws the random points (``initial`` "random" / "bilayer") and the random type half.
+
+    Returns
+    -------
+    positions : (N, 3) float ndarray
+        Cell centres in [0, L), lengths in units of the mean cell volume^(1/3).
+    types : (N,) int64 ndarray
+        0 / 1.
+    box : (3,) float ndarray
+        Box sides L (same unit); the box volume is N.
+    """
     if params.initial in ("bilayer", "random"):
         points, box = random_points(params.n, rng)
     else:
@@ -92,3 +133,40 @@ def initial_state(params: SimParams, rng: np.random.Generator):
     if rule == "default":
         rule = "slab" if params.initial == "bilayer" else "random"
     return points, assign_types(points, box, rule, rng), box
+
+
+def initial_state(params: SimParams, seed: int | None = None):
+    """The initial :class:`~hitgeom.sim.State` of a run: what :class:`~hitgeom.sim.Simulation`
+    starts from.
+
+    Parameters
+    ----------
+    params : SimParams
+        ``initial``, ``types`` and ``n`` choose the configuration.
+    seed : int, optional
+        Seed of the random points, types and polarities (default ``params.seed``). The same
+        seed gives the same state as the simulation, bit for bit.
+
+    Returns
+    -------
+    State
+        Positions in [0, L) (units of the mean cell volume^(1/3)), no box crossings, random unit
+        polarities, types 0 / 1, step 0.
+
+    Examples
+    --------
+    >>> from hitgeom.sim import SimParams, initial_state
+    >>> initial_state(SimParams(n=16), seed=1).positions.shape
+    (16, 3)
+    """
+    if isinstance(seed, np.random.Generator):  # the signature of 0.1: (params, rng) -> tuple
+        import warnings
+
+        warnings.warn("initial_state(params, rng) is deprecated: use initial_configuration(params, rng) for "
+                      "(positions, types, box), or initial_state(params, seed) for a State",
+                      DeprecationWarning, stacklevel=2)
+        return initial_configuration(params, seed)
+    rng = _generators(params.seed if seed is None else int(seed))[0]
+    points, types, box = initial_configuration(params, rng)
+    return State(positions=points, images=np.zeros((len(points), 3), dtype=np.int64),
+                 polarity=random_unit_vectors(len(points), rng), types=types, box=box)

@@ -1,5 +1,8 @@
 """Energy minimisation of the Voronoi model: FIRE, and scipy's CG and L-BFGS.
 
+:func:`fire` minimises any objective that returns (energy, forces); :class:`VoronoiObjective` is
+the model's energy as one, and :func:`minimize` puts the two together.
+
 Every minimiser stops when the largest force component is at most ``ftol`` and says why it
 stopped. A configuration the geometry cannot handle (e.g. a step that makes two centres
 coincide) never raises: the minimiser stops there, keeps the last good state and reports it.
@@ -11,8 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import GeometryError, tessellate
-from ..geometry._validate import as_box, wrap
+from ..geometry import GeometryError, as_box, tessellate, wrap
 from .energy import as_types, energy_of
 
 METHODS = ("fire", "cg", "lbfgs")
@@ -51,18 +53,53 @@ class MinimizeResult:
         return self.energy / len(self.points)
 
 
-class _Objective:
-    """Energy and forces with evaluation counting and the last good state remembered."""
+class VoronoiObjective:
+    """The Voronoi energy as an objective for :func:`fire` (or any minimiser of (energy, forces)):
+    counts evaluations and remembers the last and the lowest-energy state.
 
-    def __init__(self, types, box, s0, sigma, kv, bar=None, engine=None):
-        self.types, self.box, self.bar, self.engine = types, box, bar, engine
+    Parameters
+    ----------
+    types : (N,) int ndarray
+        Cell types 0 / 1.
+    box : (3,) float ndarray
+        Box sides L, units of the mean cell volume^(1/3).
+    s0, sigma, kv : float
+        Model parameters (see :func:`hitgeom.sim.energy_and_forces`).
+    kinetic : bool, optional
+        Keep the triangulation between evaluations and repair it
+        (:class:`~hitgeom.geometry.kinetic.KineticTriangulation`); False builds it afresh each time.
+    progress_bar : tqdm progress bar, optional
+        Advanced once per evaluation.
+
+    Attributes
+    ----------
+    n_evaluations : int
+        Evaluations so far (each one a tessellation).
+    last, best : tuple (energy, points, forces) or None
+        The last evaluation and the lowest-energy one; ``points`` wrapped, (N, 3).
+
+    Notes
+    -----
+    Calling it with a flat (3N,) or (N, 3) array of positions returns ``(energy, forces)``,
+    forces as (N, 3) (minus the gradient, energy per l0). A configuration the geometry refuses
+    raises :class:`~hitgeom.geometry.GeometryError` (and resets the kinetic triangulation).
+    """
+
+    def __init__(self, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0, kinetic: bool = True,
+                 progress_bar=None):
+        self.types, self.box, self.bar = types, box, progress_bar
         self.s0, self.sigma, self.kv = s0, sigma, kv
-        self.n_eval = 0
+        self.engine = None
+        if kinetic:
+            from ..geometry.kinetic import KineticTriangulation
+
+            self.engine = KineticTriangulation(box)
+        self.n_evaluations = 0
         self.best = None  # (energy, points, forces) of the lowest energy seen
         self.last = None  # the same for the last evaluation
 
     def __call__(self, x):
-        self.n_eval += 1
+        self.n_evaluations += 1
         p = wrap(np.asarray(x, float).reshape(-1, 3), self.box)
         if self.engine is not None:
             try:
@@ -79,21 +116,81 @@ class _Objective:
             self.best = self.last
         if self.bar is not None:
             self.bar.update(1)
-            if self.n_eval % 25 == 0:
+            if self.n_evaluations % 25 == 0:
                 self.bar.set_postfix_str(f"e/N={e / len(p):.3g} max|F|={np.abs(f).max():.2e}")
         return e, f
 
 
-def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
-    """FIRE 2.0 (Guenole et al. 2020) with semi-implicit Euler steps, unit masses."""
+@dataclass(frozen=True)
+class FireResult:
+    """Where :func:`fire` stopped.
+
+    Attributes
+    ----------
+    x : ndarray
+        The last coordinates, the shape of ``x0``.
+    energy : float
+        The objective there.
+    forces : ndarray
+        Minus its gradient there, flat (same size as ``x``).
+    converged : bool
+        The largest |force component| reached ``ftol``.
+    message : str
+        Why it stopped.
+    n_iterations : int
+    """
+
+    x: np.ndarray
+    energy: float
+    forces: np.ndarray
+    converged: bool
+    message: str
+    n_iterations: int
+
+
+def fire(objective, x0, *, ftol: float = 1e-9, max_iter: int = 100_000, dt0: float = 0.01,
+         dtmax: float = 0.1) -> FireResult:
+    """Minimise any objective with FIRE 2.0 (Guenole et al. 2020): semi-implicit Euler steps,
+    unit masses. It needs forces only, not energy decreases, so it converges where line searches
+    stall in double precision.
+
+    Parameters
+    ----------
+    objective : callable
+        ``objective(x) -> (energy, forces)``, forces = minus the gradient, of any shape with the
+        size of ``x`` (e.g. a :class:`VoronoiObjective`). Exceptions it raises propagate.
+    x0 : ndarray
+        Starting coordinates (flat or not; the result keeps the shape).
+    ftol : float, optional
+        Stop when the largest |force component| is at most this (energy per unit of ``x``).
+    max_iter : int, optional
+        Iterations at most (one evaluation each, plus the first).
+    dt0, dtmax : float, optional
+        Initial and largest time step (unit masses: a step from rest moves ``x`` by dt^2 times
+        the force).
+
+    Returns
+    -------
+    FireResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from hitgeom.sim import fire
+    >>> res = fire(lambda x: (float(x @ x), -2 * x), np.array([1.0, -2.0]), ftol=1e-8)
+    >>> res.converged, bool(np.abs(res.x).max() < 1e-8)
+    (True, True)
+    """
     n_min, f_inc, f_dec, a0, f_a, dtmin = 5, 1.1, 0.5, 0.1, 0.99, 1e-6
+    shape = np.shape(x0)
+    x = np.asarray(x0, float).ravel()
     v = np.zeros_like(x)
     dt, alpha, n_pos = dt0, a0, 0
-    e, f = obj(x)
-    f = f.ravel()
+    e, f = objective(x.reshape(shape))
+    f = np.asarray(f, float).ravel()
     for it in range(max_iter):
         if np.abs(f).max() <= ftol:
-            return x, e, f, f"max |F| <= {ftol:g} after {it} iterations"
+            return FireResult(x.reshape(shape), float(e), f, True, f"max |F| <= {ftol:g} after {it} iterations", it)
         power = float(np.sum(f * v))
         if power > 0:
             n_pos += 1
@@ -111,9 +208,9 @@ def _fire(obj, x, ftol, max_iter, dt0=0.01, dtmax=0.1):
         if fn > 0:
             v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / fn
         x = x + dt * v
-        e, f = obj(x)
-        f = f.ravel()
-    return x, e, f, f"reached max_iter = {max_iter}"
+        e, f = objective(x.reshape(shape))
+        f = np.asarray(f, float).ravel()
+    return FireResult(x.reshape(shape), float(e), f, False, f"reached max_iter = {max_iter}", max_iter)
 
 
 def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
@@ -162,15 +259,10 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         from tqdm.auto import tqdm
 
         bar = tqdm(desc=f"minimize ({method})", unit="eval", dynamic_ncols=True)
-    engine = None
-    if kinetic:
-        from ..geometry.kinetic import KineticTriangulation
-
-        engine = KineticTriangulation(b)
-    obj = _Objective(t, b, s0, sigma, kv, bar, engine)
+    obj = VoronoiObjective(t, b, s0=s0, sigma=sigma, kv=kv, kinetic=kinetic, progress_bar=bar)
     try:
         if method == "fire":
-            _, _, _, message = _fire(obj, p0.ravel(), ftol, max_iter)
+            message = fire(obj, p0.ravel(), ftol=ftol, max_iter=max_iter).message
         else:
             from scipy.optimize import minimize as sp_minimize
 
@@ -188,8 +280,7 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
             message = f"scipy {method}: {res.message}"
             e, p, f = obj.best
             if polish and np.abs(f).max() > ftol:
-                _, _, _, m2 = _fire(obj, p.ravel(), ftol, max_iter)
-                message += f"; then FIRE: {m2}"
+                message += f"; then FIRE: {fire(obj, p.ravel(), ftol=ftol, max_iter=max_iter).message}"
     except GeometryError as exc:  # the geometry refused a configuration (e.g. coincident centres)
         message = f"stopped: {exc}"
     finally:
@@ -201,4 +292,4 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
     e, p, f = obj.last if np.abs(obj.last[2]).max() <= ftol else obj.best
     fmax = float(np.abs(f).max())
     return MinimizeResult(points=p, energy=float(e), max_force=fmax, converged=fmax <= ftol,
-                          message=message, n_evaluations=obj.n_eval, method=method)
+                          message=message, n_evaluations=obj.n_evaluations, method=method)

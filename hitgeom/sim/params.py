@@ -14,7 +14,7 @@ TYPE_RULES = ("default", "random", "slab", "sphere")
 
 @dataclass(frozen=True)
 class SimParams:
-    """Everything that defines a run of the paper's model (SPEC section 1).
+    """Everything that defines a run of the paper's model (paper eq. 1, SM eqs. S1-S2).
 
     Units: the mean cell volume is 1 (lengths in l0), time in units of the mobility (mu = 1).
 

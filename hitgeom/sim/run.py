@@ -22,9 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_path, write_text_atomic
-from .dynamics import State, StepInfo, forces, random_unit_vectors, step
-from .initial import initial_state
+from .._atomic import write_text_atomic
+from .dynamics import State, StepInfo, forces, step
+from .initial import _generators, dynamics_generator, initial_state  # noqa: F401 (_generators: old private name)
+from .io import load_state, save_state
 from .observables import demixing, mean_square_displacement
 from .params import SimParams
 from .trajectory import append_frames, frame_of, truncate_frames
@@ -41,11 +42,6 @@ def _fmt(v) -> str:
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     return repr(float(v))
-
-
-def _generators(seed: int):
-    init, dyn = np.random.SeedSequence(seed).spawn(2)
-    return np.random.Generator(np.random.PCG64(init)), np.random.Generator(np.random.PCG64(dyn))
 
 
 class Simulation:
@@ -97,14 +93,10 @@ class Simulation:
                 )
             self.params = params
             # the initial state first: a config it refuses leaves no directory behind
-            rng_init, self.rng = _generators(params.seed)
-            points, types, box = initial_state(params, rng_init)
+            self.state = initial_state(params, params.seed)
+            self.rng = dynamics_generator(params.seed)
             self.outdir.mkdir(parents=True, exist_ok=True)
             write_text_atomic(self.outdir / "params.toml", params.to_toml())
-            self.state = State(
-                positions=points, images=np.zeros((len(points), 3), dtype=np.int64),
-                polarity=random_unit_vectors(len(points), rng_init), types=types, box=box,
-            )
             self.reference = self.state.unwrapped.copy()
             self.counters = {"retessellations": 0, "qhull_fallbacks": 0, "wall_time_s": 0.0,
                              "log_rows": 0, "frames": 0}
@@ -134,25 +126,15 @@ class Simulation:
             append_frames(self.outdir / "trajectory.gsd", self._frames)
             self.counters["frames"] += len(self._frames)
             self._frames = []
-        s = self.state
-        with atomic_path(self.outdir / "checkpoint.npz") as tmp:
-            with open(tmp, "wb") as fh:
-                np.savez(
-                    fh, positions=s.positions, images=s.images, polarity=s.polarity, types=s.types,
-                    box=s.box, step=s.step, time=s.time, reference=self.reference,
-                    rng=json.dumps(self.rng.bit_generator.state), counters=json.dumps(self.counters),
-                )
+        save_state(self.outdir / "checkpoint.npz", self.state, reference=self.reference,
+                   rng=json.dumps(self.rng.bit_generator.state), counters=json.dumps(self.counters))
 
     def _load(self, ckpt: Path) -> None:
-        with np.load(ckpt, allow_pickle=False) as d:
-            self.state = State(
-                positions=d["positions"], images=d["images"], polarity=d["polarity"], types=d["types"],
-                box=d["box"], step=int(d["step"]), time=float(d["time"]),
-            )
-            self.reference = d["reference"]
-            self.rng = np.random.Generator(np.random.PCG64())
-            self.rng.bit_generator.state = json.loads(str(d["rng"]))
-            self.counters = json.loads(str(d["counters"]))
+        self.state, extra = load_state(ckpt, with_extra=True)
+        self.reference = extra["reference"]
+        self.rng = np.random.Generator(np.random.PCG64())
+        self.rng.bit_generator.state = json.loads(str(extra["rng"]))
+        self.counters = json.loads(str(extra["counters"]))
         self._rows, self._frames = [], []
         # cut what a kill between the writes left past the checkpoint
         log = self.outdir / "log.csv"

@@ -19,12 +19,11 @@ TINY = {"campaign": {"name": "tiny", "seed": 3, "replicates": 2, "s0": [5.5, 5.7
 
 
 def test_measure_state_is_the_summary_of_the_exact_tissue():
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim import SimParams
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, initial_state
 
     p = SimParams(n=64, sigma=1.0)
-    pts, types, box = initial_state(p, _generators(1)[0])
+    start = initial_state(p, seed=1)
+    pts, types, box = start.positions, start.types, start.box
     row = measure_state(pts, types, box)
     ref = summary(Tissue.from_tessellation(tessellate(pts, box), types), n_boot=0)
     for k in ("s_boundary", "nematic_order", "registry", "delta_z", "facet_fraction_below_min"):
@@ -85,12 +84,31 @@ def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_pa
     pd.testing.assert_frame_equal(loaded.aggregate, table.aggregate, check_exact=False, rtol=1e-9, check_dtype=False)
     from hitgeom.calibrate.figure import calibration_figure
 
-    calibration_figure(table, out / "curves.png")
-    assert (out / "curves.png").stat().st_size > 20_000
+    fig = calibration_figure(table, out / "curves.png")
+    assert (out / "curves.png").exists()
+    _check_calibration_figure(fig, table)
     # another protocol may not be mixed into the same directory
     other = Campaign.from_dict({**TINY, "protocol": {**TINY["protocol"], "snapshots": 4}})
     with pytest.raises(ValueError, match="another \\[protocol\\]"):
         calibrate(other, out, progress=False)
+
+
+def _check_calibration_figure(fig, table):
+    """One panel per signature, one error-bar line per s0 through the grid-point means."""
+    from hitgeom.measure.bootstrap import ESTIMATE_SIGNATURES
+
+    names = [k for k in ESTIMATE_SIGNATURES + ("demixing",) if f"{k}_mean" in table.aggregate.columns]
+    panels = [ax for ax in fig.axes if ax.axison]
+    assert [ax.get_title() for ax in panels] == names
+    agg = table.aggregate.sort_values(["s0", "sigma"])
+    for ax, k in zip(panels, names):
+        assert ax.get_xscale() == "log" and ax.get_xlabel() == "sigma + 0.01"
+        assert [c.get_label() for c in ax.containers] == [f"s0 = {s0:g}" for s0 in (5.5, 5.7)]
+        for c, s0 in zip(ax.containers, (5.5, 5.7)):
+            g = agg[agg["s0"] == s0]
+            np.testing.assert_allclose(np.asarray(c.lines[0].get_xdata(), float), g["sigma"] + 0.01)
+            np.testing.assert_allclose(np.asarray(c.lines[0].get_ydata(), float), g[f"{k}_mean"])
+    assert fig.get_suptitle().startswith(f"calibration: {len(table.runs)} runs, N = [48]")
 
 
 def test_tables_of_another_format_or_without_a_signature_are_refused(tmp_path):

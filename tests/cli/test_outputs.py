@@ -143,11 +143,10 @@ def test_an_unwritable_output_is_refused_before_any_work(argv, stack, tmp_path, 
 
 @pytest.fixture
 def tissue(tmp_path):
-    from hitgeom.sim import SimParams
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, initial_state
 
-    pts, types, box = initial_state(SimParams(n=64), _generators(2)[0])
+    start = initial_state(SimParams(n=64), seed=2)
+    pts, types, box = start.positions, start.types, start.box
     np.savez(tmp_path / "t.npz", positions=pts, types=types, box=box)
     return tmp_path / "t.npz"
 

@@ -205,3 +205,50 @@ def test_too_few_cells_is_a_verdict_with_a_record():
     assert rec["verdict"] == "too_few_cells" and rec["sigma"] is None
     assert rec["n_interface_cells"] < MIN_INTERFACE_CELLS == rec["needed_interface_cells"]
     assert set(rec["model_free"]) == set(measure.MODEL_FREE_READINGS)
+
+
+def test_a_tense_interface_is_never_below_detection(model):
+    """A tissue whose calibrated signatures read no tension while two model-free readings show
+    the interface tense (above every untensed tissue of the calibration) is unlike the model;
+    one such reading is not enough."""
+    import dataclasses
+
+    rng = np.random.default_rng(5)
+    r = infer(model, *syn.draw(rng, 5.5, 0.0, 250), 250)
+    assert r.verdict == "below_detection"
+    one = dataclasses.replace(r, tense_readings=(("interface_flatness", 0.97, 0.95, 0.60),))
+    assert one.verdict == "below_detection"
+    two = dataclasses.replace(r, tense_readings=(("interface_flatness", 0.97, 0.95, 0.60),
+                                                 ("registry", 0.8, 0.75, 0.36)))
+    assert two.verdict == "unlike_model"
+    assert "below detection" not in two.statement and "tense by the model-free readings" in two.statement
+    assert two.to_dict()["tense_readings"][1]["reading"] == "registry"
+
+
+def test_untensed_readings_of_the_shipped_table_and_the_tense_test(tmp_path):
+    """The shipped table's sigma = 0 readings (model_free_sigma0.json) are what its snapshots give,
+    and a reading counts as tense only beyond their largest value by 3 sd."""
+    import json
+    import shutil
+
+    import pandas as pd
+
+    from hitgeom.calibrate.no_tension import FILE, no_tension_readings
+    from hitgeom.calibrate.table import default_table_path
+    from hitgeom.estimate.estimate import _tense_readings
+
+    src = default_table_path()
+    for d in src.glob("work/*_sigma-0.0000_r*"):
+        shutil.copytree(d, tmp_path / "work" / d.name)
+    fresh = no_tension_readings(tmp_path)
+    assert (tmp_path / FILE).exists()
+    shipped = json.loads((src / FILE).read_text())["readings"]
+    for k, v in shipped.items():
+        assert fresh[k]["mean"] == pytest.approx(v["mean"], abs=1e-9) and fresh[k]["n"] == v["n"] >= 20
+    assert 0.5 < shipped["interface_flatness"]["mean"] < 0.65  # an untensed bilayer mixes: a rough contact
+    lim = shipped["interface_flatness"]["max"] + 3 * shipped["interface_flatness"]["sd"]
+    mf = pd.DataFrame({"reading": ["interface_flatness", "registry"], "value": [0.97, 0.2],
+                       "ci_low": [lim + 0.01, 0.1], "ci_high": [0.99, 0.3]})
+    assert [t[0] for t in _tense_readings(mf, src)] == ["interface_flatness"]
+    mf.loc[0, "ci_low"] = lim - 0.01
+    assert _tense_readings(mf, src) == ()

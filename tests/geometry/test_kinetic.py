@@ -8,10 +8,7 @@ import pytest
 from hitgeom import data
 from hitgeom.geometry import tessellate
 from hitgeom.geometry.kinetic import KineticTriangulation
-from hitgeom.sim import SimParams, State, energy_of, step
-from hitgeom.sim.dynamics import random_unit_vectors
-from hitgeom.sim.initial import initial_state
-from hitgeom.sim.run import _generators
+from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
 
 
 def _compare(kt, positions, box, types, s0=5.5, sigma=1.0, ftol=1e-11):
@@ -35,9 +32,9 @@ def test_dynamics_matches_fresh_builds_every_step(s0, sigma, initial):
     """Fluid and solid, with and without tension: 150 steps of the model's dynamics, each
     tessellation compared with a fresh build (forces to 1e-11 of the largest)."""
     p = SimParams(n=96, s0=s0, sigma=sigma, initial=initial, seed=3)
-    ri, rd = _generators(p.seed)
-    pts, types, box = initial_state(p, ri)
-    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    types, box = s.types, s.box
     for _ in range(50):  # past the initial transient
         s, _ = step(s, p, rd)
     kt = KineticTriangulation(box)
@@ -63,9 +60,9 @@ def test_long_runs_match_fresh_builds_every_step(s0, sigma):
     kinetic tessellation by up to 1.3e-11 (median 3e-13). A wrong triangulation would differ at
     the percent level."""
     p = SimParams(n=216, s0=s0, sigma=sigma, initial="bilayer", seed=11)
-    ri, rd = _generators(p.seed)
-    pts, types, box = initial_state(p, ri)
-    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    types, box = s.types, s.box
     kt = KineticTriangulation(box)
     for _ in range(100):  # past the initial transient
         s, _ = step(s, p, rd, kt)
@@ -86,9 +83,9 @@ def test_steady_state_of_a_tense_bilayer_matches_fresh_builds():
     tetrahedra on the super-vertices: 300 steps, each compared with a fresh build, with full
     rebuilds only where the points drifted beyond the image padding."""
     p = SimParams(n=216, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
-    ri, rd = _generators(p.seed)
-    pts, types, box = initial_state(p, ri)
-    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), types, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    types, box = s.types, s.box
     kt = KineticTriangulation(box)
     for _ in range(1500):
         s, _ = step(s, p, rd, kt)
@@ -244,3 +241,32 @@ def test_a_kept_tessellation_is_not_changed_by_later_steps():
     kt.tessellate(np.mod(p + 0.01, box))
     np.testing.assert_array_equal(first.points, frozen)
     np.testing.assert_allclose(first.centroids % box, tessellate(p, box).centroids % box, atol=1e-12)
+
+
+def test_points_are_in_the_engines_drifted_frame_as_documented():
+    """A fresh build's points are wrapped into [0, L); a repaired kinetic tessellation's are the
+    engine's frame: periodic images of the points passed in, within the drift limit of the box,
+    and the frame that facet shifts and facet centroids refer to."""
+    from hitgeom.geometry import kinetic, wrap
+
+    p, box = data.random_points(64, seed=3)
+    fresh = tessellate(p, box)
+    assert ((fresh.points >= 0) & (fresh.points < box)).all()
+    kt = KineticTriangulation(box)
+    kt.tessellate(p)
+    moved = wrap(p - 0.05, box)  # a small move that takes the cells near 0 across the boundary
+    t = kt.tessellate(moved)
+    assert kt.counters["full_rebuilds"] == 1  # repaired, so in the drifted frame
+    assert (t.points < 0).any()
+    d = t.points - moved
+    np.testing.assert_allclose(d - box * np.round(d / box), 0.0, atol=1e-12)
+    reach = kinetic.DRIFT_LIMIT * t.spacing
+    assert ((t.points >= -reach) & (t.points < box + reach)).all()
+    # the facet relations hold in that frame: each facet's centroid lies on the bisector plane
+    # of points[i] and the image points[j] + box * shift
+    i, j = t.facet_pairs[:, 0], t.facet_pairs[:, 1]
+    rj = t.points[j] + box * t.facet_shifts
+    e = rj - t.points[i]
+    along = np.einsum("ij,ij->i", t.facet_centroids - 0.5 * (t.points[i] + rj), e)
+    assert np.abs(along[~t.facet_zero_area]).max() < 1e-10
+    np.testing.assert_allclose(t.volumes, tessellate(moved, box).volumes, rtol=1e-11, atol=1e-13)

@@ -45,3 +45,23 @@ def test_results_are_read_only():
     t = tessellate(*data.random_points(10, seed=0))
     with pytest.raises(ValueError):
         t.volumes[0] = 3.0
+
+
+def test_public_box_and_wrap():
+    """``as_box`` and ``wrap`` are the public box validator and wrapper: a cube from one number,
+    coordinates into [0, L) (rounding onto L folds to 0), bad shapes and boxes refused."""
+    from hitgeom.geometry import as_box, wrap
+
+    np.testing.assert_array_equal(as_box(3), [3.0, 3.0, 3.0])
+    np.testing.assert_array_equal(as_box([1, 2, 3]), [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="positive finite"):
+        as_box([1, 0, 3])
+    box = np.array([2.0, 3.0, 4.0])
+    w = wrap([[-0.5, 3.5, 8.25], [-1e-300, 0.0, 1.0]], box)
+    np.testing.assert_array_equal(w, [[1.5, 0.5, 0.25], [0.0, 0.0, 1.0]])
+    assert ((w >= 0) & (w < box)).all()
+    np.testing.assert_array_equal(wrap([5.0, -1.0, 2.0], 4.0), [1.0, 3.0, 2.0])  # one point
+    with pytest.raises(ValueError, match=r"\(\.\.\., 3\)"):
+        wrap(np.zeros((4, 2)), 2.0)
+    with pytest.raises(ValueError, match="three side lengths"):
+        wrap(np.zeros((4, 3)), (1.0, 2.0))

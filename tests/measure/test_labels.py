@@ -180,15 +180,12 @@ def test_heterotypic_contacts_of_a_simulated_flat_bilayer():
     """The flat bilayer of the model under tension (N = 512, s0 = 5.5, sigma = 1, 400 steps),
     rasterised at 12 voxels per cell length: heterotypic contact areas within 8 % (median),
     isotropic and with z spacing 3x (measured 2.5 % and 6.4 %)."""
-    from hitgeom.sim import SimParams, State, step
-    from hitgeom.sim.dynamics import random_unit_vectors
-    from hitgeom.sim.initial import initial_state
-    from hitgeom.sim.run import _generators
+    from hitgeom.sim import SimParams, dynamics_generator, initial_state, step
 
     p = SimParams(n=512, s0=5.5, sigma=1.0, initial="bilayer", seed=2)
-    ri, rd = _generators(p.seed)
-    pts, codes, box = initial_state(p, ri)
-    s = State(pts, np.zeros((p.n, 3), dtype=np.int64), random_unit_vectors(p.n, ri), codes, box)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    codes, box = s.types, s.box
     for _ in range(400):
         s, _ = step(s, p, rd)
     exact = tessellate(s.positions, box)

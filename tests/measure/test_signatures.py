@@ -56,9 +56,19 @@ def test_random_cells_are_nearly_isotropic():
     cz = np.abs(o["axis_z"].to_numpy())
     assert o["nematic"].mean() == pytest.approx(np.mean(1.5 * cz**2 - 0.5), abs=0.01)
     assert s["mean_theta_deg"]["value"] == pytest.approx(np.degrees(1.0), abs=3.0)
-    # mixed-free bilayer: demixing positive, heights spread over about a cell
+    # mixed-free bilayer: demixing positive
     assert s["demixing"]["value"] > 0.3
-    assert 0.1 < s["delta_z"]["value"] < 1.0
+    # Delta z against the exact planes z = 0 and L/2: the spread per type of the interface
+    # cells' signed distances from the nearest plane. The local planes follow each cell's own
+    # facets and take up part of that roughness: 0.87-0.89 of it at seeds 4-7 (0.37 against 0.41)
+    h = measure.heights(t)
+    z = t.cells.set_index("label").loc[h["label"], "z"].to_numpy()
+    L = box[2]
+    mid, edge = z - L / 2, np.where(z < L / 2, z, z - L)
+    exact = np.where(np.abs(mid) < np.abs(edge), mid, -edge) / t.l0  # towards type B at both planes
+    ref = np.mean([exact[h["type"].to_numpy() == ty].std() for ty in t.types])
+    assert 0.8 * ref < s["delta_z"]["value"] < ref
+    assert np.corrcoef(exact, h["height_l0"])[0, 1] > 0.9  # the same heights, cell by cell
 
 
 def test_curved_interface_gives_radial_normals():

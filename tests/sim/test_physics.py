@@ -3,16 +3,13 @@
 import numpy as np
 import pytest
 
-from hitgeom.sim import SimParams, State, demixing, heterotypic, step
-from hitgeom.sim.dynamics import random_unit_vectors
-from hitgeom.sim.initial import initial_state
-from hitgeom.sim.run import _generators
+from hitgeom.sim import SimParams, demixing, dynamics_generator, heterotypic, initial_state, step
 
 
 def _run(params, steps):
-    ri, rd = _generators(params.seed)
-    pts, types, box = initial_state(params, ri)
-    s = State(pts, np.zeros((params.n, 3), dtype=np.int64), random_unit_vectors(params.n, ri), types, box)
+    s = initial_state(params, seed=params.seed)
+    rd = dynamics_generator(params.seed)
+    types, box = s.types, s.box
     for _ in range(steps):
         s, info = step(s, params, rd)
     t = info.tessellation

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ...geometry import GeometryError, tessellate
-from ...geometry._validate import wrap
+from ...geometry import GeometryError, tessellate, wrap
 
 
 # ---------------------------------------------------------------------------------- energy

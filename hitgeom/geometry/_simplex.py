@@ -1,0 +1,127 @@
+"""Tetrahedron primitives of the geometry kernels (numba): local edge numbering, vector
+helpers, circumcentres and the stand-ins of flat tetrahedra.
+
+Every kernel of the geometry core takes contiguous float64 / int64 arrays and scalars and
+returns arrays; the validating, orchestrating code lives in
+:mod:`hitgeom.geometry.tessellation`.
+
+Notation: ``P`` (M, 3) are the points of the extended (periodically imaged) set, ``S`` (K, 4) the
+Delaunay tetrahedra, ``NB`` (K, 4) their neighbours (``NB[t, k]`` is opposite vertex ``k``, -1 on
+the hull), ``idx`` (M,) the original index of every extended point and ``shifts`` (M, 3) its
+integer image shift. Points ``0 .. N-1`` of the extended set are the originals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# local edge numbering of a tetrahedron: (0,1) (0,2) (0,3) (1,2) (1,3) (2,3)
+_EDGE_A = np.array([0, 0, 0, 1, 1, 2], dtype=np.int64)
+_EDGE_B = np.array([1, 2, 3, 2, 3, 3], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True, inline="always")
+def sub(P, i, j):
+    """P[i] - P[j] as a tuple."""
+    return P[i, 0] - P[j, 0], P[i, 1] - P[j, 1], P[i, 2] - P[j, 2]
+
+
+@njit(cache=True, inline="always")
+def tet_terms(P, p0, p1, p2, p3):
+    """The pieces of a tetrahedron's circumcentre and its Jacobian.
+
+    With a, b, c = p1 - p0, p2 - p0, p3 - p0: returns ``D = a . (b x c)`` (six times the signed
+    volume), the squared lengths |a|^2, |b|^2, |c|^2 and the cross products b x c, c x a, a x b.
+    Then ``h = p0 + (|a|^2 b x c + |b|^2 c x a + |c|^2 a x b) / (2 D)`` and the Jacobian vectors
+    are the cross products over D.
+    """
+    a0, a1, a2 = sub(P, p1, p0)
+    b0, b1, b2 = sub(P, p2, p0)
+    c0, c1, c2 = sub(P, p3, p0)
+    bc = _cross(b0, b1, b2, c0, c1, c2)
+    ca = _cross(c0, c1, c2, a0, a1, a2)
+    ab = _cross(a0, a1, a2, b0, b1, b2)
+    d = a0 * bc[0] + a1 * bc[1] + a2 * bc[2]
+    na = a0 * a0 + a1 * a1 + a2 * a2
+    nb = b0 * b0 + b1 * b1 + b2 * b2
+    nc = c0 * c0 + c1 * c1 + c2 * c2
+    return d, na, nb, nc, bc, ca, ab
+
+
+@njit(cache=True)
+def circumcentres(P, S):
+    """Circumcentres of all tetrahedra and the vectors of their Jacobians.
+
+    Returns
+    -------
+    H : (K, 3) circumcentres.
+    U : (K, 3, 3) ``U[t, k-1] = (p_{k+1} - p_0) x (p_{k+2} - p_0) / D`` for k = 1, 2, 3 (cyclic),
+        so that ``dh/dp_k = U[t, k-1] (p_k - h)^T`` and ``dh/dp_0 = I - sum_k dh/dp_k``.
+    D : (K,) six times the signed volume.
+    E : (K,) the longest edge from vertex 0 (a length scale for degeneracy tests).
+    """
+    K = S.shape[0]
+    H = np.empty((K, 3))
+    U = np.empty((K, 3, 3))
+    D = np.empty(K)
+    E = np.empty(K)
+    for t in range(K):
+        p0 = S[t, 0]
+        d, na, nb, nc, bc, ca, ab = tet_terms(P, p0, S[t, 1], S[t, 2], S[t, 3])
+        D[t] = d
+        E[t] = np.sqrt(max(na, nb, nc))
+        if d != 0.0:
+            inv = 1.0 / d
+            for x in range(3):
+                H[t, x] = P[p0, x] + 0.5 * (na * bc[x] + nb * ca[x] + nc * ab[x]) * inv
+                U[t, 0, x] = bc[x] * inv
+                U[t, 1, x] = ca[x] * inv
+                U[t, 2, x] = ab[x] * inv
+        else:
+            H[t, :] = np.nan
+            U[t, :, :] = 0.0
+    return H, U, D, E
+
+
+@njit(cache=True)
+def flat_sources(S, NB, D, E, rel_tol):
+    """For every tetrahedron, the tetrahedron whose circumcentre stands in for its own.
+
+    A flat tetrahedron (``|D| <= rel_tol * E^3``: four cocircular points, as Qhull's triangulated
+    output emits inside clusters of cospherical points) has no circumcentre. Its four points lie
+    on one circle, so any face neighbour's circumcentre lies on that circle's axis; taking a
+    non-flat face neighbour's circumcentre reproduces the vertex of the cospherical cluster the
+    flat tetrahedron belongs to, and the facets through it keep their exact areas.
+
+    Returns ``src`` (K,) with ``src[t] == t`` for regular tetrahedra and -1 where no regular
+    tetrahedron could be reached (only on the hull of the extended set).
+    """
+    K = S.shape[0]
+    src = np.empty(K, dtype=np.int64)
+    n_flat = 0
+    for t in range(K):
+        e = E[t]
+        if abs(D[t]) > rel_tol * e * e * e:
+            src[t] = t
+        else:
+            src[t] = -1
+            n_flat += 1
+    changed = n_flat > 0
+    while changed:
+        changed = False
+        for t in range(K):
+            if src[t] >= 0:
+                continue
+            for k in range(4):
+                n = NB[t, k]
+                if n >= 0 and src[n] >= 0:
+                    src[t] = src[n]
+                    changed = True
+                    break
+    return src
