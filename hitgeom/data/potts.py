@@ -27,6 +27,33 @@ UM_PER_SITE = 0.7
 #: the lattice scale (isolated sites of one cell inside another), finer than a microscope resolves
 #: and than a segmentation draws
 IMAGING_PASSES = 3
+#: pieces of a cell smaller than this fraction of the target volume are fragments, drawn as part of
+#: the cell around them (:func:`absorb_fragments`)
+FRAGMENT = 0.1
+
+
+def absorb_fragments(labels, min_voxels: int) -> np.ndarray:
+    """Labels whose connected pieces are all at least ``min_voxels``: smaller pieces (the
+    fragments a Potts cell leaves behind, which a segmentation draws as part of the cell around
+    them) are given the label of the nearest voxel outside them; labels renumbered 1 ... n.
+
+    Parameters
+    ----------
+    labels : (Z, Y, X) integer ndarray
+        One label per connected piece (as :func:`skimage.measure.label` gives).
+    min_voxels : int
+        The smallest piece kept as a cell of its own.
+    """
+    from scipy import ndimage as ndi
+    from skimage.segmentation import relabel_sequential
+
+    labels = np.asarray(labels)
+    vol = np.bincount(labels.ravel())
+    small = (vol < min_voxels)[labels]
+    if small.any():
+        _, idx = ndi.distance_transform_edt(small, return_indices=True)
+        labels = labels[tuple(idx)]
+    return relabel_sequential(labels)[0]
 
 
 def _engine():
@@ -105,7 +132,9 @@ def potts_bilayer(delta: float, *, um_per_site: float = UM_PER_SITE, imaging_pas
     ``x`` fastest, the lower half A); the stack returned is the whole box rolled by a quarter
     of its height, so that both interfaces lie inside it, seen as a field of view: cells at the
     stack's faces are cut, and the pieces of a cell that crosses a face of the periodic box are
-    labelled as the different cells they would be in an image.
+    labelled as the different cells they would be in an image, and pieces below :data:`FRAGMENT`
+    of a cell's volume (which the model's local connectivity test lets cells leave behind) are
+    absorbed into the cell around them.
 
     Parameters
     ----------
@@ -137,15 +166,17 @@ def potts_bilayer(delta: float, *, um_per_site: float = UM_PER_SITE, imaging_pas
         lattice = majority_filter(lattice, imaging_passes)
     init = desc["initial"]
     n = init["nx"] * init["ny"] * init["nz"]
-    cell_type = np.where(np.arange(n + 1) <= n // 2, "A", "B")  # cells are laid down x fastest, z slowest
+    is_b = np.arange(n + 1) > n // 2  # cells are laid down x fastest, z slowest: the lower half is A
     # the periodic box seen as a finite stack: a cell that crosses a face of the box shows as pieces on
     # opposite faces, which in a field of view are different cells; every connected piece gets a label
-    labels = measure_label(lattice, background=-1, connectivity=1).astype(np.uint32)
-    first = np.zeros(labels.max() + 1, dtype=np.int64)
-    first[labels.ravel()] = lattice.ravel()
+    pieces = measure_label(lattice, background=-1, connectivity=1)
+    labels = absorb_fragments(pieces, max(1, int(FRAGMENT * desc["types"][0]["target_volume"]))).astype(np.uint32)
+    # a label's type is its voxels' majority type (an absorbed fragment may be of the other type)
+    size = np.bincount(labels.ravel())
+    b_share = np.bincount(labels.ravel(), weights=is_b[lattice.ravel()].astype(float)) / np.maximum(size, 1)
     ids = np.arange(1, labels.max() + 1)
-    types = pd.Series(cell_type[first[ids]], index=pd.Index(ids, name="label"), name="type")
+    types = pd.Series(np.where(b_share[ids] > 0.5, "B", "A"), index=pd.Index(ids, name="label"), name="type")
     return labels, types, (float(um_per_site),) * 3
 
 
-__all__ = ["IMAGING_PASSES", "UM_PER_SITE", "potts_bilayer", "potts_description"]
+__all__ = ["FRAGMENT", "IMAGING_PASSES", "UM_PER_SITE", "absorb_fragments", "potts_bilayer", "potts_description"]

@@ -234,7 +234,14 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     names = model.names
     if s0 is not None and not (model.s0[0] - 1e-9 <= s0 <= model.s0[-1] + 1e-9):
         raise ValueError(f"s0 = {s0} lies outside the calibrated range {model.s0[0]:g}-{model.s0[-1]:g}")
+    bad = [n for k, n in enumerate(names) if not np.isfinite(values[k]) or not np.isfinite(model.mean[..., k]).all()]
+    if bad:
+        raise ValueError(f"{', '.join(bad)} cannot be compared with the calibration (not a finite number in the tissue "
+                         "or in the calibration at this resolution): leave them out with signatures=")
     logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0)
+    if not np.isfinite(logl).all():
+        raise ValueError("the likelihood is not finite everywhere on the calibration grid (a degenerate covariance): "
+                         "check the tissue's signatures and their bootstrap spread")
     s0_axis = model.s0 if s0 is None else np.array([float(s0)])
     # consistency of the signatures at the best point, and the scale factor of their errors
     i, j = np.unravel_index(np.argmax(logl), logl.shape)

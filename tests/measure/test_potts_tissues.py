@@ -43,3 +43,27 @@ def test_the_description_states_differential_adhesion():
         potts_description(-5.0, J=4.0)
     with pytest.raises(ValueError, match="even number"):
         potts_description(1.0, cells=(4, 4, 5))
+
+
+def test_fragments_are_absorbed_into_the_cell_around_them():
+    from hitgeom.data.potts import absorb_fragments
+
+    labels = np.ones((6, 6, 6), dtype=np.int64)
+    labels[3:, :, :] = 2
+    labels[1, 1, 1] = 3  # a one-voxel fragment inside cell 1
+    labels[4, 4, 4:6] = 4  # a two-voxel fragment inside cell 2, at the border
+    out = absorb_fragments(labels, 3)
+    assert set(np.unique(out)) == {1, 2}
+    assert out[1, 1, 1] == out[0, 0, 0] and out[4, 4, 5] == out[5, 5, 5]
+    assert (out[:3] == out[0, 0, 0]).all() and (out[3:] == out[5, 5, 5]).all()
+
+
+def test_each_label_takes_its_majority_type():
+    labels, types, _ = potts_bilayer(24.0, J=6.0, cells=(4, 4, 4), side=6, steps=40, seed=1,
+                                     max_activity=20.0, lambda_activity=40.0)
+    vol = np.bincount(labels.ravel())[1:]
+    assert vol.min() >= int(0.1 * 216)  # no fragment is a cell
+    # the stack's A half (z in [6, 18)) is mostly A labels
+    mid = labels[8:16]
+    share_a = np.mean(types.loc[mid.ravel()].to_numpy() == "A")
+    assert share_a > 0.9
