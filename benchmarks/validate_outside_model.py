@@ -194,7 +194,9 @@ def report(df: pd.DataFrame, model: pd.DataFrame | None) -> dict:
     rho = {}
     for col in (*MODEL_FREE_READINGS, *SIGNATURES):
         r = spearmanr(df["delta_J"], df[col], nan_policy="omit")
+        med = df.groupby("delta_J")[col].median()
         rho[col] = {"spearman": float(r.statistic), "p": float(r.pvalue),
+                    "spearman_of_medians": float(spearmanr(med.index, med.to_numpy()).statistic),
                     "per_delta_median": {f"{k:g}": float(v) for k, v in df.groupby("delta_J")[col].median().items()},
                     "neighbours_separate": separation(df, col, "delta_J")}
     out["rank_correlation_with_delta"] = rho
@@ -204,8 +206,13 @@ def report(df: pd.DataFrame, model: pd.DataFrame | None) -> dict:
     tense = df[df.delta_J > 0]
     out["tense_below_detection"] = int((tense.verdict == "below_detection").sum())
     out["strong_model_free"] = [k for k in MODEL_FREE_READINGS if abs(rho[k]["spearman"]) >= 0.9]
+    # each reading in the direction tension moves it: +1 is a perfect monotone response
+    out["signed_spearman"] = {k: rho[k]["spearman"] * (1 if MODEL_FREE_READINGS[k][1] == "rises" else -1)
+                              for k in MODEL_FREE_READINGS}
     if model is not None and len(model):
         out["model_runs"] = {k: {"spearman": float(spearmanr(model["sigma"], model[k]).statistic),
+                                 "spearman_sigma_le_0.5": float(spearmanr(model.loc[model.sigma <= 0.5, "sigma"],
+                                                                          model.loc[model.sigma <= 0.5, k]).statistic),
                                  "per_sigma_median": {f"{s:g}": float(v)
                                                       for s, v in model.groupby("sigma")[k].median().items()}}
                              for k in MODEL_FREE_READINGS}
@@ -272,7 +279,8 @@ def analyse(outdir: Path, *, figure: Path, model_root: Path | None = None) -> in
     print(json.dumps({k: summary[k] for k in ("stacks", "verdicts", "tense_below_detection", "strong_model_free")},
                      indent=1))
     for k, v in summary["rank_correlation_with_delta"].items():
-        print(f"{k:32s} spearman {v['spearman']:+.2f}  separate {v['neighbours_separate']}")
+        print(f"{k:32s} spearman {v['spearman']:+.2f} (of medians {v['spearman_of_medians']:+.2f})  "
+              f"separate {v['neighbours_separate']}")
     return 0
 
 

@@ -36,7 +36,7 @@ def no_tension_readings(table_dir) -> dict:
     Returns
     -------
     dict
-        Reading -> ``{"mean", "sd", "max", "n"}`` over the snapshots (dimensionless). Read from
+        Reading -> ``{"mean", "sd", "min", "max", "n"}`` over the snapshots (dimensionless or in l0). Read from
         ``model_free_sigma0.json`` when present; computed (seconds) and written there
         otherwise, when the directory is writable.
 
@@ -51,7 +51,9 @@ def no_tension_readings(table_dir) -> dict:
     table_dir = Path(table_dir)
     cached = table_dir / FILE
     if cached.exists():
-        return json.loads(cached.read_text())["readings"]
+        stored = json.loads(cached.read_text())["readings"]
+        if set(stored) == set(MODEL_FREE_READINGS):
+            return stored
     states = sorted(table_dir.glob("work/*_sigma-0.0000_r*/snapshot_*.npz"))
     if not states:
         raise ValueError(f"{table_dir}: the calibration table keeps no sigma = 0 snapshot to read an untensed "
@@ -63,8 +65,8 @@ def no_tension_readings(table_dir) -> dict:
         s = summary(tissue, n_boot=0)
         for k in values:
             values[k].append(s[k]["value"])
-    out = {k: {"mean": float(np.nanmean(v)), "sd": float(np.nanstd(v, ddof=1)), "max": float(np.nanmax(v)),
-               "n": int(np.isfinite(v).sum())} for k, v in values.items()}
+    out = {k: {"mean": float(np.nanmean(v)), "sd": float(np.nanstd(v, ddof=1)), "min": float(np.nanmin(v)),
+               "max": float(np.nanmax(v)), "n": int(np.isfinite(v).sum())} for k, v in values.items()}
     try:
         write_text_atomic(cached, json.dumps({"snapshots": len(states), "readings": out}, indent=1))
     except OSError:

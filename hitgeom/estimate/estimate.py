@@ -165,9 +165,10 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
 
 
 def _tense_readings(model_free, table_dir) -> tuple:
-    """The model-free readings whose 95 % interval lies above every untensed tissue of the
-    calibration (beyond their largest value by :data:`TENSE_MARGIN_SD` of their spread), with
-    what those tissues read: (reading, value, ci_low, untensed max) tuples."""
+    """The model-free readings whose 95 % interval lies beyond every untensed tissue of the
+    calibration, on the side tension moves them to (beyond their extreme value by
+    :data:`TENSE_MARGIN_SD` of their spread), with what those tissues read: (reading, value,
+    interval bound, untensed extreme) tuples."""
     if model_free is None or table_dir is None:
         return ()
     try:
@@ -177,8 +178,16 @@ def _tense_readings(model_free, table_dir) -> tuple:
     out = []
     for r in model_free.itertuples():
         lim = ref.get(r.reading)
-        if lim and np.isfinite(r.ci_low) and r.ci_low > lim["max"] + TENSE_MARGIN_SD * lim["sd"]:
-            out.append((r.reading, float(r.value), float(r.ci_low), float(lim["max"])))
+        if not lim:
+            continue
+        if r.with_tension == "falls":
+            bound, edge = r.ci_high, lim["min"] - TENSE_MARGIN_SD * lim["sd"]
+            tense = np.isfinite(bound) and bound < edge
+        else:
+            bound, edge = r.ci_low, lim["max"] + TENSE_MARGIN_SD * lim["sd"]
+            tense = np.isfinite(bound) and bound > edge
+        if tense:
+            out.append((r.reading, float(r.value), float(bound), float(lim["min" if r.with_tension == "falls" else "max"])))
     return tuple(out)
 
 

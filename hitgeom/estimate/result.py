@@ -128,8 +128,9 @@ class EstimateResult:
                         f"for {c['dof']} dof, p = {c['p_value']:.1e}), so no tension of the model describes this "
                         "tissue")
             else:
-                tense = ", ".join(f"{k} {v:.3g} (95 % above {lo:.3g}; untensed model tissues at most {m:.3g})"
-                                  for k, v, lo, m in self.tense_readings)
+                tense = ", ".join(f"{k} {v:.3g} (95 % {'below' if b < m else 'above'} {b:.3g}; untensed model "
+                                  f"tissues {'at least' if b < m else 'at most'} {m:.3g})"
+                                  for k, v, b, m in self.tense_readings)
                 text = (f"unlike the calibrated model: its signatures read no tension (sigma < {s['upper95']:.3g} at "
                         f"95 %), yet the interface is tense by the model-free readings: {tense}")
             responses = self.responses()
@@ -165,8 +166,8 @@ class EstimateResult:
                                 for k, v in r.items() if k != "signature"}
                for r in self.per_signature.to_dict("records")}
         return {"verdict": self.verdict, "statement": self.statement, "sigma": self.sigma, "s0": self.s0,
-                "tense_readings": [{"reading": k, "value": v, "ci95_low": lo, "untensed_max": m}
-                                   for k, v, lo, m in self.tense_readings],
+                "tense_readings": [{"reading": k, "value": v, "ci95_bound": b, "untensed_extreme": m}
+                                   for k, v, b, m in self.tense_readings],
                 "units": {"sigma": "model energy per l0^2 (k_v = 1, unit mean cell volume)", "s0": "dimensionless",
                           "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
                 "n_interface_cells": self.n_interface_cells, "counts": self.counts,
@@ -194,8 +195,9 @@ class EstimateResult:
         lines.append(tab.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
         if self.model_free is not None:
             mf = self.model_free
-            lines.append("model-free readings (95 %; each rises with tension whatever the mechanics):")
-            lines += [f"  {r.reading:20s} {r.value:.3g} [{r.ci_low:.3g}, {r.ci_high:.3g}]" for r in mf.itertuples()]
+            lines.append("model-free readings (95 %; how each moves with tension, whatever the mechanics):")
+            lines += [f"  {r.reading:20s} {r.value:.3g} [{r.ci_low:.3g}, {r.ci_high:.3g}]  {r.with_tension} with tension"
+                      for r in mf.itertuples()]
         return "\n".join(lines)
 
     def table(self) -> pd.DataFrame:

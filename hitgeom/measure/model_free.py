@@ -3,7 +3,8 @@
 A tense interface between two tissues shows some things whatever the mechanics that makes the
 tension: the contact between the tissues is smooth rather than folded, the cells that line it
 are deformed by it, the areas of their contacts across it split into large (whole faces) and
-small (edges and corners), and cells on its two sides sit opposite each other. These readings
+small (edges and corners), cells on its two sides sit opposite each other, and the cells along
+it line up in a plane. These readings
 need no calibration: each is dimensionless and reported with a bootstrap interval, so tissues
 of one experiment can be ranked and compared by them even when the calibrated model does not
 describe them (an estimate's verdict ``unlike_model``).
@@ -22,6 +23,8 @@ MODEL_FREE_READINGS = {
     "facet_bimodality": ("Sarle's bimodality coefficient of the heterotypic facet areas (above 5/9: bimodal)",
                          "rises"),
     "registry": ("1 - (in-plane distance between partner centres across the interface) / l0", "rises"),
+    "delta_z": ("spread of the interface cells' centres about the smooth interface, in l0: cells line up in a "
+                "plane", "falls"),
 }
 
 
@@ -38,7 +41,7 @@ def model_free_readings(summary: dict) -> pd.DataFrame:
     pandas.DataFrame
         One row per reading of :data:`MODEL_FREE_READINGS`: ``reading``, ``value``, ``ci_low``,
         ``ci_high`` (the summary's confidence level), ``n`` (cells or facets it rests on),
-        ``with_tension`` (how it moves as tension rises) and ``definition``.
+        ``with_tension`` ("rises" or "falls": how it moves as tension rises) and ``definition``.
     """
     rows = []
     for name, (definition, direction) in MODEL_FREE_READINGS.items():

@@ -247,8 +247,11 @@ def test_untensed_readings_of_the_shipped_table_and_the_tense_test(tmp_path):
         assert fresh[k]["mean"] == pytest.approx(v["mean"], abs=1e-9) and fresh[k]["n"] == v["n"] >= 20
     assert 0.5 < shipped["interface_flatness"]["mean"] < 0.65  # an untensed bilayer mixes: a rough contact
     lim = shipped["interface_flatness"]["max"] + 3 * shipped["interface_flatness"]["sd"]
-    mf = pd.DataFrame({"reading": ["interface_flatness", "registry"], "value": [0.97, 0.2],
-                       "ci_low": [lim + 0.01, 0.1], "ci_high": [0.99, 0.3]})
-    assert [t[0] for t in _tense_readings(mf, src)] == ["interface_flatness"]
+    dz = shipped["delta_z"]["min"] - 3 * shipped["delta_z"]["sd"]  # delta_z falls with tension
+    mf = pd.DataFrame({"reading": ["interface_flatness", "registry", "delta_z"], "value": [0.97, 0.2, 0.05],
+                       "ci_low": [lim + 0.01, 0.1, 0.04], "ci_high": [0.99, 0.3, dz - 0.01],
+                       "with_tension": ["rises", "rises", "falls"]})
+    assert [t[0] for t in _tense_readings(mf, src)] == ["interface_flatness", "delta_z"]
     mf.loc[0, "ci_low"] = lim - 0.01
+    mf.loc[2, "ci_high"] = dz + 0.01
     assert _tense_readings(mf, src) == ()

@@ -52,7 +52,8 @@ def test_readings_table_has_every_reading_with_its_direction():
     s = measure.summary(t, n_boot=100)
     r = measure.model_free_readings(s)
     assert list(r["reading"]) == list(measure.MODEL_FREE_READINGS)
-    assert (r["with_tension"] == "rises").all()
+    assert dict(zip(r["reading"], r["with_tension"])) == {k: v[1] for k, v in measure.MODEL_FREE_READINGS.items()}
+    assert set(r["with_tension"]) == {"rises", "falls"}
     assert (r["ci_low"] <= r["value"]).all() and (r["value"] <= r["ci_high"]).all()
     ex = r.set_index("reading").loc["shape_index_excess", "value"]
     assert ex == pytest.approx(s["s_boundary"]["value"] - s["s_bulk"]["value"], abs=1e-12)
