@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 #: heterotypic excess contact energies, in units of the homotypic J
-DELTAS_J = (0.0, 0.5, 1.0, 2.0, 4.0)
+DELTAS_J = (0.0, 0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
 #: the CPM's parameters (temperature units); see hitgeom.data.potts.potts_description
 PARAMS = dict(J=6.0, temperature=10.0, cells=(6, 6, 10), side=10, lambda_volume=1.0,
               max_activity=20.0, lambda_activity=40.0, steps=2000)
@@ -79,6 +79,7 @@ def generate(outdir: Path, *, deltas=DELTAS_J, replicates: int = REPLICATES, wor
                                                     "params": PARAMS}, indent=1))
     todo = [(d, r) for r in range(replicates) for d in deltas
             if not (outdir / "stacks" / f"{stack_name(d, r)}.ome.tif").exists()]
+    todo.sort(key=lambda dr: (dr[1] >= 2, dr[1], dr[0]))  # two replicates of every tension first
     if not todo:
         return
     client, cluster = dask_client(scheduler, workers)
@@ -195,7 +196,9 @@ def report(df: pd.DataFrame, model: pd.DataFrame | None) -> dict:
     for col in (*MODEL_FREE_READINGS, *SIGNATURES):
         r = spearmanr(df["delta_J"], df[col], nan_policy="omit")
         med = df.groupby("delta_J")[col].median()
+        low = df[df.delta_J <= 1.0]
         rho[col] = {"spearman": float(r.statistic), "p": float(r.pvalue),
+                    "spearman_delta_le_1": float(spearmanr(low["delta_J"], low[col], nan_policy="omit").statistic),
                     "spearman_of_medians": float(spearmanr(med.index, med.to_numpy()).statistic),
                     "per_delta_median": {f"{k:g}": float(v) for k, v in df.groupby("delta_J")[col].median().items()},
                     "neighbours_separate": separation(df, col, "delta_J")}
@@ -279,7 +282,8 @@ def analyse(outdir: Path, *, figure: Path, model_root: Path | None = None) -> in
     print(json.dumps({k: summary[k] for k in ("stacks", "verdicts", "tense_below_detection", "strong_model_free")},
                      indent=1))
     for k, v in summary["rank_correlation_with_delta"].items():
-        print(f"{k:32s} spearman {v['spearman']:+.2f} (of medians {v['spearman_of_medians']:+.2f})  "
+        print(f"{k:32s} spearman {v['spearman']:+.2f} (of medians {v['spearman_of_medians']:+.2f}, "
+              f"delta <= 1 J {v['spearman_delta_le_1']:+.2f})  "
               f"separate {v['neighbours_separate']}")
     return 0
 
