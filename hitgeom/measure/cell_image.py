@@ -72,6 +72,16 @@ class _Rows:
         return np.where(self.keys[idx] == block, idx, self.missing)
 
 
+def _prepared(labels, cells, columns):
+    """(columns, value table, label -> row lookup, volume shape), checked."""
+    columns = _columns(cells, columns)
+    keys, vals = _table(cells, columns)
+    shape = tuple(labels.shape)
+    if len(shape) != 3:
+        raise ValueError(f"labels must be a (Z, Y, X) volume; got shape {shape}")
+    return columns, vals, _Rows(keys), shape
+
+
 def cell_values_image(labels, cells, columns=None) -> np.ndarray:
     """The per-cell values of ``cells`` painted onto the voxels of their labels.
 
@@ -100,12 +110,7 @@ def cell_values_image(labels, cells, columns=None) -> np.ndarray:
     array([[nan, 5.5, 5.8],
            [5.8, 5.8, nan]], dtype=float32)
     """
-    columns = _columns(cells, columns)
-    keys, vals = _table(cells, columns)
-    rows = _Rows(keys)
-    shape = tuple(labels.shape)
-    if len(shape) != 3:
-        raise ValueError(f"labels must be a (Z, Y, X) volume; got shape {shape}")
+    columns, vals, rows, shape = _prepared(labels, cells, columns)
     out = np.empty((len(columns), *shape), dtype=np.float32)
     for z in range(shape[0]):
         r = rows(labels[z])
@@ -132,12 +137,7 @@ def write_cell_image(path, labels, cells, columns=None, *, spacing, unit: str = 
     """
     import tifffile
 
-    columns = _columns(cells, columns)
-    keys, vals = _table(cells, columns)
-    rows = _Rows(keys)
-    shape = tuple(labels.shape)
-    if len(shape) != 3:
-        raise ValueError(f"labels must be a (Z, Y, X) volume; got shape {shape}")
+    columns, vals, rows, shape = _prepared(labels, cells, columns)
     spacing = [float(v) for v in np.asarray(spacing, float).ravel()]
     if len(spacing) != 3:
         raise ValueError(f"spacing must be (dz, dy, dx); got {spacing}")
