@@ -141,6 +141,7 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
         names = tuple(k for k in names if k not in missing)
         values, boots = values[list(names)], boots[list(names)]
     table = load_calibration(calibration, names)
+    table_dir = table.path  # the table's own directory (its untensed readings), before any label-path view
     if resolution is not None and label_calibration == "matched":
         if table.path is None:
             raise ValueError("a label-volume tissue is compared with the calibration measured at its resolution, "
@@ -161,7 +162,7 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
                    counts=counts)
     model_free = _model_free(tissue, n_boot, seed)
     return dataclasses.replace(result, model_free=model_free,
-                               tense_readings=_tense_readings(model_free, load_calibration(calibration).path))
+                               tense_readings=_tense_readings(model_free, table_dir))
 
 
 def _tense_readings(model_free, table_dir) -> tuple:
