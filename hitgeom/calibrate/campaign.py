@@ -10,9 +10,12 @@ A campaign file is TOML::
     sigma = [0.0, 0.03, 0.1, 0.3, 1.0, 2.0, 4.0]
 
     [protocol]
-    equilibrate_steps = 10000    # bilayer start -> steady state (not measured)
-    snapshots = 5                # measured snapshots per run ...
-    snapshot_every = 2000        # ... this many steps apart (well separated)
+    equilibrate_steps = 50000    # bilayer start -> steady state (not measured)
+    snapshots = 20               # the measurement window: this many snapshots ...
+    snapshot_every = 2500        # ... this many steps apart
+    extend_snapshots = 10        # a window that still drifts moves on by this many snapshots ...
+    max_steps = 200000           # ... until the run settles or reaches this many steps
+    keep_states = 4              # states kept per run (evenly over the final window)
 
     [simulation]                 # any SimParams field except s0, sigma, seed, steps, initial
     n = 512
@@ -29,6 +32,7 @@ import numpy as np
 
 from .._toml import read_toml
 from ..sim.params import SimParams
+from .stationarity import BATCHES
 
 #: SimParams fields a campaign sets per run; the [simulation] table may not set them
 _PER_RUN = ("s0", "sigma", "seed", "steps", "initial", "types", "trajectory_every", "checkpoint_every")
@@ -46,11 +50,24 @@ class RunSpec:
     equilibrate_steps: int
     snapshot_every: int
     snapshots: int
+    extend_snapshots: int = 0
+    max_steps: int | None = None
+    keep_states: int | None = None
 
     @property
     def snapshot_steps(self) -> list[int]:
-        """The steps at which the run is measured."""
+        """The steps of the first window (extensions add ``extend_snapshots`` more each)."""
         return [self.equilibrate_steps + k * self.snapshot_every for k in range(1, self.snapshots + 1)]
+
+    def extension(self, measured: int) -> list[int]:
+        """The steps of the next extension after ``measured`` snapshots; empty when the run may
+        not be extended (no extensions in the protocol, or ``max_steps`` reached)."""
+        if self.extend_snapshots <= 0:
+            return []
+        steps = [self.equilibrate_steps + k * self.snapshot_every
+                 for k in range(measured + 1, measured + self.extend_snapshots + 1)]
+        limit = self.max_steps if self.max_steps is not None else steps[-1]
+        return steps if steps[-1] <= limit else []
 
 
 @dataclass(frozen=True)
@@ -66,7 +83,16 @@ class Campaign:
         Independent runs per grid point (different seeds).
     equilibrate_steps, snapshot_every, snapshots : int
         Protocol: the run is measured at ``equilibrate_steps + k * snapshot_every`` for
-        ``k = 1 .. snapshots``.
+        ``k = 1 .. snapshots``; its last ``snapshots`` snapshots are its measurement window.
+    extend_snapshots : int
+        When the window still drifts (:mod:`hitgeom.calibrate.stationarity`), the run goes on
+        for this many more snapshots and the window moves with it (0: no test, no extension).
+    max_steps : int, optional
+        No extension beyond this step; a run still drifting there is reported as unsettled and
+        kept out of the table's averages. Default: the first window's end.
+    keep_states : int, optional
+        States stored per run (``work/RUN_ID/snapshot_K.npz``), evenly over the final window;
+        default all of the window's.
     base : SimParams
         Everything else of the model (n, v0, Dr, dt, kv, kinetic ...).
     seed : int
@@ -80,6 +106,9 @@ class Campaign:
     equilibrate_steps: int = 10000
     snapshot_every: int = 2000
     snapshots: int = 5
+    extend_snapshots: int = 0
+    max_steps: int | None = None
+    keep_states: int | None = None
     base: SimParams = field(default_factory=SimParams)
     seed: int = 0
     name: str = "campaign"
@@ -104,6 +133,17 @@ class Campaign:
                 fail(f"{name} must be an integer; got {v!r}")
         if self.replicates < 1 or self.snapshots < 1 or self.snapshot_every < 1 or self.equilibrate_steps < 0:
             fail("replicates, snapshots and snapshot_every must be >= 1, equilibrate_steps >= 0")
+        for name in ("extend_snapshots", "max_steps", "keep_states"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
+                fail(f"{name} must be a non-negative integer; got {v!r}")
+        first_end = self.equilibrate_steps + self.snapshots * self.snapshot_every
+        if self.max_steps is not None and self.max_steps < first_end:
+            fail(f"max_steps ({self.max_steps}) is shorter than the first window, which ends at step {first_end}")
+        if self.extend_snapshots and self.snapshots < 2 * BATCHES:
+            fail(f"a window tested for drift needs at least {2 * BATCHES} snapshots ({BATCHES} batches of 2)")
+        if self.keep_states is not None and not 1 <= self.keep_states <= self.snapshots:
+            fail(f"keep_states must be between 1 and snapshots ({self.snapshots}); got {self.keep_states}")
         object.__setattr__(self, "s0", tuple(sorted(float(v) for v in self.s0)))
         object.__setattr__(self, "sigma", tuple(sorted(float(v) for v in self.sigma)))
         for s0 in self.s0:  # let SimParams judge every grid value now, not hours into a sweep
@@ -123,7 +163,7 @@ class Campaign:
             if key not in camp:
                 raise ValueError(f"{source}: [campaign] needs a list {key} = [...]")
         proto = dict(data.get("protocol", {}))
-        known = {"equilibrate_steps", "snapshot_every", "snapshots"}
+        known = {"equilibrate_steps", "snapshot_every", "snapshots", "extend_snapshots", "max_steps", "keep_states"}
         if set(proto) - known:
             raise ValueError(f"{source}: unknown [protocol] key(s) {', '.join(sorted(set(proto) - known))}; "
                              f"known: {', '.join(sorted(known))}")
@@ -143,13 +183,19 @@ class Campaign:
         return {"campaign": {"name": self.name, "seed": self.seed, "replicates": self.replicates,
                              "s0": list(self.s0), "sigma": list(self.sigma)},
                 "protocol": {"equilibrate_steps": self.equilibrate_steps, "snapshot_every": self.snapshot_every,
-                             "snapshots": self.snapshots},
+                             "snapshots": self.snapshots, "extend_snapshots": self.extend_snapshots,
+                             "max_steps": self.max_steps, "keep_states": self.keep_states},
                 "simulation": sim}
 
     @property
     def steps(self) -> int:
-        """Steps of every run."""
+        """Steps of a run that settles in its first window."""
         return self.equilibrate_steps + self.snapshots * self.snapshot_every
+
+    @property
+    def max_run_steps(self) -> int:
+        """The most steps a run may take."""
+        return self.max_steps if self.max_steps is not None else self.steps
 
     def run_seed(self, s0: float, sigma: float, replicate: int) -> int:
         """The seed of one run: a function of the campaign seed and the run's own values only,
@@ -167,11 +213,13 @@ class Campaign:
         for rep in range(self.replicates):
             for s0, sigma in (grid if rep == 0 else [grid[k] for k in spread_order(len(grid))]):
                     p = replace(self.base, s0=s0, sigma=sigma, seed=self.run_seed(s0, sigma, rep),
-                                steps=self.steps, initial="bilayer", types="default",
+                                steps=self.max_run_steps, initial="bilayer", types="default",
                                 trajectory_every=0, checkpoint_every=ckpt)
                     out.append(RunSpec(run_id=run_id(s0, sigma, rep), s0=s0, sigma=sigma, replicate=rep,
                                        params=p, equilibrate_steps=self.equilibrate_steps,
-                                       snapshot_every=self.snapshot_every, snapshots=self.snapshots))
+                                       snapshot_every=self.snapshot_every, snapshots=self.snapshots,
+                                       extend_snapshots=self.extend_snapshots, max_steps=self.max_steps,
+                                       keep_states=self.keep_states))
         return out
 
 

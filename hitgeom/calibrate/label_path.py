@@ -280,8 +280,8 @@ def label_path_snapshots(table: CalibrationTable, table_dir, resolution: Resolut
         (root / "complete").touch()
     rows = [row for r in run_ids for row in json.loads((root / f"{r}.json").read_text())]
     meas = pd.DataFrame(rows)
-    grid = table.runs[["run_id", "s0", "sigma", "replicate", "seed", "n"]]
-    return grid.merge(meas, on="run_id", how="right")
+    cols = ["run_id", "s0", "sigma", "replicate", "seed", "n"] + (["settled"] if "settled" in table.runs else [])
+    return table.runs[cols].merge(meas, on="run_id", how="right")
 
 
 def _run_tasks(table_dir, todo, resolution, root, scheduler, n_workers, progress):

@@ -1,4 +1,10 @@
-"""One calibration run: a bilayer simulation measured on well-separated steady-state snapshots.
+"""One calibration run: a bilayer simulation measured over a steady-state window of snapshots.
+
+The run is measured at every snapshot of its protocol; its last ``snapshots`` snapshots are its
+window. When the protocol allows extensions, the window is tested for drift
+(:mod:`~hitgeom.calibrate.stationarity`) and a run that still drifts goes on, its window moving
+with it, until it settles or reaches ``max_steps``; the result says whether it settled, which
+signatures drifted and each signature's trend test.
 
 The run lives in ``TABLE_DIR/work/RUN_ID/`` (a :class:`~hitgeom.sim.Simulation` directory plus
 ``snapshots.json``, the snapshots measured so far) while it runs, and ends as one file,
@@ -21,6 +27,7 @@ from .._atomic import write_text_atomic
 from ..signatures_registry import CALIBRATION_SIGNATURES
 from .campaign import RunSpec
 from .provenance import provenance
+from .stationarity import window_drift
 
 #: scalar signatures stored for every snapshot (keys of :func:`hitgeom.measure.summary`; the
 #: ``calibrated`` entries of :data:`hitgeom.signatures_registry.SIGNATURES`, in table order)
@@ -43,6 +50,22 @@ def measure_state(positions, types, box) -> dict:
     return row
 
 
+def state_name(k: int) -> str:
+    """File name of a run's stored state of snapshot ``k`` (zero-padded: names sort in time)."""
+    return f"snapshot_{k:03d}.npz"
+
+
+def _keep_states(work: Path, window: list[dict], keep: int | None) -> None:
+    """Keep the states of ``keep`` snapshots spread evenly over the window (all when None)."""
+    chosen = {r["snapshot"] for r in window}
+    if keep is not None and keep < len(window):
+        idx = np.unique(np.round(np.linspace(0, len(window) - 1, keep)).astype(int))
+        chosen = {window[i]["snapshot"] for i in idx}
+    for f in work.glob("snapshot_*.npz"):
+        if int(f.stem.split("_")[1]) not in chosen:
+            f.unlink()
+
+
 def result_path(outdir, spec: RunSpec) -> Path:
     return Path(outdir) / "runs" / f"{spec.run_id}.json"
 
@@ -59,8 +82,9 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
         The table directory.
     keep_work : bool
         Keep the simulation directory (log, final checkpoint) after the run; by default only
-        the measured states are kept, as ``work/RUN_ID/snapshot_K.npz`` (positions, types, box,
-        step: what :mod:`hitgeom.estimate` validation and ``hitgeom rasterize`` read).
+        the measured states are kept, as ``work/RUN_ID/snapshot_KKK.npz`` (positions, types,
+        box, step: what :mod:`hitgeom.estimate` validation and ``hitgeom rasterize`` read;
+        ``keep_states`` of them over the final window).
     single_thread : bool
         Limit numba to one thread (one run per core is how a sweep uses a machine).
     """
@@ -86,29 +110,47 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
     else:
         sim = Simulation(spec.params, sim_dir, progress=False)
     rows = json.loads(part.read_text()) if part.exists() else []
-    measured = {r["step"] for r in rows}
-    for k, target in enumerate(spec.snapshot_steps):
-        if target in measured:
-            continue
-        state = sim.run(until=target)
-        if state.step != target:  # pragma: no cover - run() always reaches a reachable target
-            raise RuntimeError(f"{spec.run_id}: simulation stopped at step {state.step}, not {target}")
-        row = {"snapshot": k, "step": target, "time": target * spec.params.dt,
-               **measure_state(state.positions, state.types, state.box)}
-        save_state(work / f"snapshot_{k}.npz", state, configuration_only=True, compressed=True, step=state.step)
-        rows.append(row)
-        write_text_atomic(part, json.dumps(rows))
+    targets = list(spec.snapshot_steps)
+    while True:
+        measured = {r["step"] for r in rows}
+        for target in targets:
+            if target in measured:
+                continue
+            state = sim.run(until=target)
+            if state.step != target:  # pragma: no cover - run() always reaches a reachable target
+                raise RuntimeError(f"{spec.run_id}: simulation stopped at step {state.step}, not {target}")
+            k = (target - spec.equilibrate_steps) // spec.snapshot_every - 1
+            row = {"snapshot": k, "step": target, "time": target * spec.params.dt,
+                   **measure_state(state.positions, state.types, state.box)}
+            save_state(work / state_name(k), state, configuration_only=True, compressed=True, step=state.step)
+            rows.append(row)
+            write_text_atomic(part, json.dumps(rows))
+        rows.sort(key=lambda r: r["step"])
+        window = rows[-spec.snapshots:]
+        test = window_drift(window, SIGNATURES) if spec.extend_snapshots else None
+        more = spec.extension(len(rows)) if test is not None and not test["settled"] else []
+        if not more:
+            break
+        targets = more
+    in_window = {r["step"] for r in window}
+    for r in rows:
+        r["in_window"] = r["step"] in in_window
+    _keep_states(work, window, spec.keep_states)
     state = sim.state
     log = sim.log()
     result = {
         "run_id": spec.run_id, "s0": spec.s0, "sigma": spec.sigma, "replicate": spec.replicate,
-        "seed": spec.params.seed, "n": spec.params.n, "steps": spec.params.steps,
+        "seed": spec.params.seed, "n": spec.params.n, "steps": int(state.step),
         "equilibrate_steps": spec.equilibrate_steps, "snapshot_every": spec.snapshot_every,
         "params": spec.params.to_dict(), "wall_time_s": float(sim.counters["wall_time_s"]),
         "full_rebuilds": int(sim.counters.get("full_rebuilds", 0)),
         "final_energy_per_cell": float(log["energy_per_cell"].iloc[-1]) if len(log) else float("nan"),
         "host": platform.node(), "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "provenance": prov, "snapshots": sorted(rows, key=lambda r: r["step"]),
+        "provenance": prov, "snapshots": rows,
+        "window": [int(window[0]["step"]), int(window[-1]["step"])],
+        "settled": True if test is None else bool(test["settled"]),
+        "drifting": [] if test is None else test["drifting"],
+        "stationarity": None if test is None else test["tests"],
     }
     done.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(done, json.dumps(result, indent=1))

@@ -43,6 +43,10 @@ def _check_campaign(campaign: Campaign, outdir: Path) -> None:
     mine = campaign.to_dict()
     if stored.exists():
         old = json.loads(stored.read_text())
+        try:  # a campaign.json written before a protocol key existed reads with that key's default
+            old = Campaign.from_dict(old).to_dict()
+        except ValueError:
+            pass
         same = {k: old.get(k) == mine[k] for k in ("protocol", "simulation")}
         if not all(same.values()):
             what = ", ".join(k for k, v in same.items() if not v)

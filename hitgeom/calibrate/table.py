@@ -32,7 +32,9 @@ GRID = ["s0", "sigma"]
 
 def _snapshot_rows(result: dict) -> list[dict]:
     keys = ("run_id", "s0", "sigma", "replicate", "seed", "n")
-    return [{**{k: result[k] for k in keys}, **row} for row in result["snapshots"]]
+    settled = bool(result.get("settled", True))
+    return [{**{k: result[k] for k in keys}, **row, "in_window": bool(row.get("in_window", True)),
+             "settled": settled} for row in result["snapshots"]]
 
 
 def _run_row(result: dict) -> dict:
@@ -43,8 +45,23 @@ def _run_row(result: dict) -> dict:
             "snapshot_every": result["snapshot_every"], "n_snapshots": len(result["snapshots"]),
             "wall_time_s": result["wall_time_s"], "full_rebuilds": result["full_rebuilds"],
             "final_energy_per_cell": result["final_energy_per_cell"], "host": result["host"],
+            "settled": bool(result.get("settled", True)),
+            "window_start": (result.get("window") or [np.nan, np.nan])[0],
+            "window_end": (result.get("window") or [np.nan, np.nan])[1],
+            "drifting": " ".join(result.get("drifting") or []),
             "finished": result["finished"], "hitgeom": prov["hitgeom"], "git_commit": prov["git_commit"],
             "params": json.dumps(result["params"], sort_keys=True)}
+
+
+def averaged_rows(snapshots: pd.DataFrame) -> pd.DataFrame:
+    """The snapshot rows that enter a table's averages: those of each run's final measurement
+    window (``in_window``) of runs that settled (``settled``); every row of a table without
+    those columns."""
+    keep = np.ones(len(snapshots), bool)
+    for col in ("in_window", "settled"):
+        if col in snapshots.columns:
+            keep &= snapshots[col].fillna(True).astype(bool).to_numpy()
+    return snapshots[keep] if not keep.all() else snapshots
 
 
 def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
@@ -60,8 +77,9 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
     (pooled over runs) and ``between`` the spread of the runs' true means (the excess of the run
     means' scatter over what ``within`` explains, floored at 0; NaN for one run): a run's
     snapshots are correlated, so one run says nothing about how much another run at the same
-    point differs (:func:`between_run_ratio`).
+    point differs (:func:`between_run_ratio`). Only :func:`averaged_rows` enter.
     """
+    snapshots = averaged_rows(snapshots)
     rows = []
     for (s0, sigma), g in snapshots.groupby(GRID, sort=True):
         row = {"s0": s0, "sigma": sigma, "n_runs": g["run_id"].nunique(), "n_snapshots": len(g),
@@ -99,8 +117,10 @@ def between_run_ratio(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.Data
     Per signature, ``ratio`` = sum over points of the between-run variance (the variance of the
     run means less the within-run variance over the snapshots per run; unbiased, so not floored
     per point) over the sum of the within-run variances, floored at 0 in the end; ``points`` the
-    number of replicated points it rests on (ratio NaN without any).
+    number of replicated points it rests on (ratio NaN without any). Only :func:`averaged_rows`
+    enter.
     """
+    snapshots = averaged_rows(snapshots)
     rows = []
     for k in signatures:
         num = den = 0.0
@@ -186,7 +206,8 @@ class CalibrationTable:
                 "campaign": campaign.to_dict() if campaign is not None else None,
                 "signatures": list(SIGNATURES), "n_runs": len(runs),
                 "cpu_hours": float(runs["wall_time_s"].sum() / 3600.0),
-                "commits": sorted(runs["git_commit"].unique().tolist()), "drift": drift_test(agg)}
+                "commits": sorted(runs["git_commit"].unique().tolist()), "drift": drift_test(agg),
+                "unsettled": runs.loc[~runs["settled"], "run_id"].tolist()}
         return cls(snapshots=snaps, runs=runs, aggregate=agg, meta=meta)
 
     def save(self, outdir) -> None:

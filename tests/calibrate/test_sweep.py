@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from hitgeom.calibrate import CalibrationTable, Campaign, calibrate, measure_state, pending_runs, run_calibration
+from hitgeom.calibrate.runner import state_name
 from hitgeom.calibrate.table import TABLE_FORMAT
 from hitgeom.geometry import tessellate
 from hitgeom.measure import Tissue, summary
@@ -52,7 +53,7 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     stamp = (part / "runs" / f"{spec.run_id}.json").stat().st_mtime_ns
     assert json.dumps(run_calibration(spec, part)) == json.dumps(resumed)
     assert (part / "runs" / f"{spec.run_id}.json").stat().st_mtime_ns == stamp
-    assert not (work / "sim").exists() and (work / "snapshot_2.npz").exists()
+    assert not (work / "sim").exists() and (work / state_name(2)).exists()
 
 
 def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_path):
