@@ -72,7 +72,7 @@ def generate(outdir: Path, *, deltas=DELTAS_J, replicates: int = REPLICATES, wor
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
 
-    from hitgeom.calibrate.sweep import dask_client
+    from hitgeom.calibrate.tasks import dask_client
 
     (outdir / "stacks").mkdir(parents=True, exist_ok=True)
     (outdir / "params.json").write_text(json.dumps({"deltas_J": list(deltas), "replicates": replicates,

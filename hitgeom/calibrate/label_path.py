@@ -285,39 +285,22 @@ def label_path_snapshots(table: CalibrationTable, table_dir, resolution: Resolut
 
 
 def _run_tasks(table_dir, todo, resolution, root, scheduler, n_workers, progress):
-    from .sweep import dask_client
+    from .tasks import run_tasks
 
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
+    keys = [f"hitgeom-labelpath-{resolution.key()}-{r}" for r in todo]
+    failed = run_tasks(_measure_one, [(r, str(root / f"{r}.json")) for r in todo], keys=keys,
+                       kwargs={"table_dir": table_dir, "resolution": resolution}, scheduler=scheduler,
+                       n_workers=n_workers, progress=progress, unit="run",
+                       desc=f"calibration at {resolution.voxels_per_l0:g} vox/l0, z {resolution.z_factor:g}x",
+                       inline=len(todo) <= 2 and scheduler is None)  # not worth a cluster
+    if failed:
+        key, why = next(iter(failed.items()))
+        raise ValueError(f"{len(failed)} label-path measurement(s) failed, e.g. {key}: {why}")
 
-        bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True,
-                   desc=f"calibration at {resolution.voxels_per_l0:g} vox/l0, z {resolution.z_factor:g}x")
-    if len(todo) <= 2 and scheduler is None:  # not worth a cluster
-        for r in todo:
-            _measure_run(table_dir, r, resolution, str(root / f"{r}.json"))
-            if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
-        return
-    from dask.distributed import as_completed
 
-    client, cluster = dask_client(scheduler, n_workers)
-    try:
-        futures = [client.submit(_measure_run, table_dir, r, resolution, str(root / f"{r}.json"),
-                                 key=f"hitgeom-labelpath-{resolution.key()}-{r}", pure=False) for r in todo]
-        for fut in as_completed(futures):
-            fut.result()
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-        if client is not scheduler:  # a client made here, not the caller's
-            client.close()
-        if cluster is not None:
-            cluster.close()
+def _measure_one(item, *, table_dir, resolution):
+    run_id, out = item
+    return _measure_run(table_dir, run_id, resolution, out)
 
 
 def mix_orientations(snapshots: pd.DataFrame, weights: dict, signatures=SIGNATURES) -> pd.DataFrame:

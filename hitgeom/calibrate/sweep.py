@@ -9,27 +9,13 @@ result and continues the unfinished ones from their checkpoints.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 from .._atomic import write_text_atomic
 from .campaign import Campaign
 from .runner import result_path, run_calibration
+from .tasks import run_tasks
 from .table import CalibrationTable
-
-
-def dask_client(scheduler=None, n_workers: int | None = None):
-    """(client, cluster): a client of ``scheduler`` (an address or a Client; cluster None), or
-    of a new local cluster of ``n_workers`` single-threaded processes (default: one per core)."""
-    from dask.distributed import Client, LocalCluster
-
-    if isinstance(scheduler, Client):
-        return scheduler, None
-    if scheduler is not None:
-        return Client(scheduler), None
-    n = n_workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-    return Client(cluster), cluster
 
 
 def pending_runs(campaign: Campaign, outdir) -> list:
@@ -88,37 +74,11 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
     outdir = Path(outdir)
     _check_campaign(campaign, outdir)
     todo = pending_runs(campaign, outdir)
-    failed = {}
-    if todo:
-        from dask.distributed import as_completed
-
-        client, cluster = dask_client(scheduler, n_workers)
-        bar = None
-        try:
-            if progress:
-                from tqdm.auto import tqdm
-
-                total = len(campaign.runs())
-                bar = tqdm(total=total, initial=total - len(todo), unit="run", desc="calibrate", dynamic_ncols=True)
-            futures = [client.submit(run_calibration, spec, str(outdir), keep_work=keep_work,
-                                     key=f"hitgeom-{campaign.name}-{spec.run_id}", pure=False) for spec in todo]
-            ids = {fut.key: spec.run_id for fut, spec in zip(futures, todo)}
-            for fut in as_completed(futures):
-                try:
-                    fut.result()
-                except Exception as exc:  # one run's failure must not stop the others
-                    failed[ids[fut.key]] = f"{type(exc).__name__}: {exc}"
-                    if bar is not None:
-                        bar.set_postfix(failed=len(failed))
-                    continue
-                if bar is not None:
-                    bar.update(1)
-        finally:
-            if bar is not None:
-                bar.close()
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    keys = {f"hitgeom-{campaign.name}-{spec.run_id}": spec.run_id for spec in todo}
+    failed = run_tasks(run_calibration, todo, keys=list(keys), kwargs={"outdir": str(outdir), "keep_work": keep_work},
+                       scheduler=scheduler, n_workers=n_workers, progress=progress, desc="calibrate", unit="run",
+                       total=len(campaign.runs()), inline=False)
+    failed = {keys[k]: v for k, v in failed.items()}
     table = write_table(campaign, outdir)
     if failed:
         first = next(iter(failed.items()))

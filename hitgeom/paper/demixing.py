@@ -224,15 +224,41 @@ def _run_name(sigma: float) -> str:
     return f"sigma-{sigma:.4f}"
 
 
+def _reached(run_dir) -> int:
+    """The step of a run directory's checkpoint (0 without one)."""
+    ckpt = run_dir / "checkpoint.npz"
+    if not ckpt.exists():
+        return 0
+    with np.load(ckpt) as d:
+        return int(d["step"])
+
+
+def _advance_sorting(sigma: float, *, outdir: str, steps: int, chunk: int, deadline: float | None, kw: dict) -> int:
+    """One task of :func:`sorting_campaign`: advance the run of ``sigma`` by chunks until it
+    reaches ``steps`` or the wall clock passes ``deadline`` (seconds since the epoch); returns
+    the step reached."""
+    import time
+    from pathlib import Path
+
+    run_dir = Path(outdir) / _run_name(sigma)
+    at = _reached(run_dir)
+    while at < steps and (deadline is None or time.time() < deadline):
+        sorting_run(sigma, run_dir=run_dir, until=min(steps, (at // chunk + 1) * chunk), **kw)
+        at = _reached(run_dir)
+    return at
+
+
 def sorting_campaign(outdir, *, sigma=SORTING_SIGMAS, n: int = 512, s0: float = 5.5, steps: int = 2_000_000,
                      seed: int = 0, log_every: int = 500, chunk: int = 10_000, max_wall_s: float | None = None,
-                     progress: bool = False) -> pd.DataFrame:
-    """Sorting runs at several tensions, advanced in turns and resumable across sessions.
+                     scheduler=None, n_workers: int | None = None, progress: bool = False) -> pd.DataFrame:
+    """Sorting runs at several tensions, resumable across sessions, on Dask.
 
     Each tension gets a run directory ``OUTDIR/sigma-X.XXXX/`` (a :func:`sorting_run`, all from
-    the same mixed start and noise seed). The run furthest behind is advanced by ``chunk``
-    steps at a time until every run reaches ``steps`` or ``max_wall_s`` has passed; calling it
-    again continues where it stopped (a killed call loses at most the chunk in progress).
+    the same mixed start and noise seed) and one task of
+    :func:`hitgeom.calibrate.tasks.run_tasks`, which advances it ``chunk`` steps at a time until
+    it reaches ``steps`` or ``max_wall_s`` has passed. The runs furthest behind are submitted
+    first, so over several budgeted calls they advance together; calling again continues where
+    the runs stopped (a killed call loses at most the chunk in progress).
 
     Parameters
     ----------
@@ -242,10 +268,16 @@ def sorting_campaign(outdir, *, sigma=SORTING_SIGMAS, n: int = 512, s0: float = 
     n, s0, steps, seed, log_every
         As :func:`sorting_run` (the paper: N = 512, s0 = 5.5; ``steps`` the target length).
     chunk : int
-        Steps per turn (a multiple of the checkpoint interval keeps resumed runs bit for bit).
+        Steps between budget checks (a multiple of the checkpoint interval keeps resumed runs
+        bit for bit).
     max_wall_s : float, optional
-        Wall-clock budget of this call (seconds); a turn is begun only while it lasts.
+        Wall-clock budget of this call (seconds); a chunk is begun only while it lasts.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler; default a local cluster of ``n_workers`` processes (one per core;
+        ``n_workers=1`` runs in this process).
+    n_workers : int, optional
     progress : bool
+        A bar of runs finished (with ETA).
 
     Returns
     -------
@@ -255,25 +287,21 @@ def sorting_campaign(outdir, *, sigma=SORTING_SIGMAS, n: int = 512, s0: float = 
     import time
     from pathlib import Path
 
+    from ..calibrate.tasks import run_tasks
+
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    kw = {"n": n, "s0": s0, "steps": steps, "seed": seed, "log_every": log_every, "progress": progress}
-
-    def reached(s):
-        ckpt = outdir / _run_name(s) / "checkpoint.npz"
-        if not ckpt.exists():
-            return 0
-        with np.load(ckpt) as d:
-            return int(d["step"])
-
-    while max_wall_s is None or time.perf_counter() - t0 < max_wall_s:
-        done = {s: reached(s) for s in sigma}
-        s = min(done, key=done.get)
-        if done[s] >= steps:
-            break
-        target = min(steps, (done[s] // chunk + 1) * chunk)
-        sorting_run(s, run_dir=outdir / _run_name(s), until=target, **kw)
+    deadline = None if max_wall_s is None else time.time() + max_wall_s
+    kw = {"n": n, "s0": s0, "steps": steps, "seed": seed, "log_every": log_every, "progress": False}
+    behind = sorted((s for s in sigma if _reached(outdir / _run_name(s)) < steps),
+                    key=lambda s: _reached(outdir / _run_name(s)))
+    failed = run_tasks(_advance_sorting, behind, keys=[f"hitgeom-sorting-{_run_name(s)}" for s in behind],
+                       kwargs={"outdir": str(outdir), "steps": steps, "chunk": chunk, "deadline": deadline, "kw": kw},
+                       scheduler=scheduler, n_workers=n_workers, progress=progress, desc="sorting", unit="run",
+                       total=len(sigma))
+    if failed:
+        key, why = next(iter(failed.items()))
+        raise ValueError(f"{len(failed)} sorting run(s) failed (rerun to continue them), e.g. {key}: {why}")
     return sorting_table(outdir)
 
 

@@ -352,7 +352,7 @@ def _grow_plan(targets, *, s0, n, n_states, steps, seed, spacing):
 
 def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n_states: int = 3,
                  steps: int = 20_000, seed: int = 0, spacing: int | None = None, max_wall_s: float | None = None,
-                 progress: bool = False) -> pd.DataFrame:
+                 scheduler=None, n_workers: int | None = None, progress: bool = False) -> pd.DataFrame:
     """Steady states grown at each target sigma, the starting states of :func:`restoring_sweep`
     (``states=``), resumable.
 
@@ -388,6 +388,11 @@ def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n
         Wall-clock budget (seconds); a run is begun or continued only while it lasts, and is
         stopped at its next checkpoint (every 2000 steps, or gcd(2000, steps, spacing)) once it
         is spent.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler for the runs (one task each, :func:`hitgeom.calibrate.tasks.run_tasks`);
+        default a local cluster of ``n_workers`` processes (one per core; ``n_workers=1`` runs in
+        this process).
+    n_workers : int, optional
     progress : bool
 
     Returns
@@ -410,40 +415,29 @@ def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n
     import time
     from pathlib import Path
 
-    from ..sim import Simulation, save_state
+    from ..calibrate.tasks import run_tasks
 
-    t0 = time.perf_counter()
     outdir = Path(outdir)
     gdir = outdir / "grown"
     gdir.mkdir(parents=True, exist_ok=True)
     targets = [float(t) for t in np.atleast_1d(np.asarray(sigma, float))]
     plan = _grow_plan(targets, s0=s0, n=n, n_states=n_states, steps=steps, seed=seed, spacing=spacing)
-    it = plan
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(plan, desc="grow states", unit="run")
+    deadline = None if max_wall_s is None else time.time() + max_wall_s
+    todo = [p for p in plan if not all((gdir / f"{p[1]}_step{at}.npz").exists() for _, at in p[2])]
+    failed = run_tasks(_grow_run, todo, keys=[f"hitgeom-grow-{p[1]}" for p in todo],
+                       kwargs={"outdir": str(outdir), "deadline": deadline}, scheduler=scheduler,
+                       n_workers=n_workers, progress=progress, desc="grow states", unit="run", total=len(plan))
+    if failed:
+        key, why = next(iter(failed.items()))
+        raise ValueError(f"{len(failed)} growth run(s) failed (rerun to continue them), e.g. {key}: {why}")
     rows = []
-    for prm, run_key, snaps in it:
+    for prm, run_key, snaps in plan:
         run_dir = outdir / "grow" / run_key
-        sim = None
         for k, at in snaps:
             key = f"{run_key}_step{at}"
             path = gdir / f"{key}.npz"
             if not path.exists():
-                if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
-                    break
-                if sim is None:
-                    sim = Simulation(prm, run_dir, resume=(run_dir / "checkpoint.npz").exists(), progress=False)
-                while sim.state.step < at:
-                    sim.run(until=min(at, sim.state.step + prm.checkpoint_every))
-                    if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
-                        break
-                if sim.state.step < at:
-                    break
-                s = sim.state
-                save_state(path, s, configuration_only=True, step=s.step, s0=prm.s0, sigma=prm.sigma, n=prm.n,
-                           seed=prm.seed)
+                break
             with np.load(path) as d:
                 stored = {"n": int(d["n"]), "s0": float(d["s0"])}
             if stored != {"n": prm.n, "s0": prm.s0}:
@@ -462,10 +456,43 @@ def grown_states(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n
     return pd.DataFrame(rows)
 
 
+def _grow_run(plan_item, *, outdir: str, deadline: float | None) -> None:
+    """One task of :func:`grown_states`: run one growth simulation to each of its snapshot steps
+    (stopping at a checkpoint once ``deadline``, seconds since the epoch, has passed) and store
+    each state atomically."""
+    import time
+    from pathlib import Path
+
+    from ..sim import Simulation, save_state
+
+    prm, run_key, snaps = plan_item
+    outdir = Path(outdir)
+    run_dir = outdir / "grow" / run_key
+    sim = None
+    for _, at in snaps:
+        path = outdir / "grown" / f"{run_key}_step{at}.npz"
+        if path.exists():
+            continue
+        if deadline is not None and time.time() >= deadline:
+            return
+        if sim is None:
+            sim = Simulation(prm, run_dir, resume=(run_dir / "checkpoint.npz").exists(), progress=False)
+        while sim.state.step < at:
+            sim.run(until=min(at, sim.state.step + prm.checkpoint_every))
+            if deadline is not None and time.time() >= deadline:
+                break
+        if sim.state.step < at:
+            return
+        st = sim.state
+        save_state(path, st, configuration_only=True, step=st.step, s0=prm.s0, sigma=prm.sigma, n=prm.n,
+                   seed=prm.seed)
+
+
 def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: int = 3, table_dir=None,
                     start_sigma: float | None = None, ftol: float = NOISE_FLOOR, max_iter: int = 3000,
                     epsilons=EPSILONS, n_cells: int = 20, max_wall_s: float | None = None,
-                    states: pd.DataFrame | None = None, progress: bool = False) -> dict:
+                    states: pd.DataFrame | None = None, scheduler=None, n_workers: int | None = None,
+                    progress: bool = False) -> dict:
     """Restoring forces versus sigma on several minimised states per sigma (paper SM figure
     SI_bulk), resumable.
 
@@ -504,6 +531,11 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
         ``table_dir`` and ``start_sigma`` are not used): one row per state with the columns of
         :func:`sweep_states` (``sigma`` the tension it is minimised at, ``path`` an NPZ with
         positions, types and box), e.g. :func:`grown_states`.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler for the states (one task each, :func:`hitgeom.calibrate.tasks.run_tasks`);
+        default a local cluster of ``n_workers`` processes (one per core; ``n_workers=1`` runs in
+        this process).
+    n_workers : int, optional
     progress : bool
 
     Returns
@@ -511,6 +543,32 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     dict of pandas.DataFrame
         :func:`sweep_tables` of what ``outdir`` holds (the states done so far).
     """
+    import time
+    from pathlib import Path
+
+    from ..calibrate.tasks import run_tasks
+
+    deadline = None if max_wall_s is None else time.time() + max_wall_s
+    if states is None:
+        states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir, start_sigma=start_sigma)
+    sdir = Path(outdir) / "states"
+    sdir.mkdir(parents=True, exist_ok=True)
+    todo = [st._asdict() for st in states.itertuples(index=False) if not (sdir / f"{st.state}.json").exists()]
+    failed = run_tasks(_sweep_state, todo, keys=[f"hitgeom-restoring-{st['state']}" for st in todo],
+                       kwargs={"sdir": str(sdir), "s0": s0, "ftol": ftol, "max_iter": max_iter,
+                               "epsilons": epsilons, "n_cells": n_cells, "deadline": deadline},
+                       scheduler=scheduler, n_workers=n_workers, progress=progress, desc="minimise + displace",
+                       unit="state", total=len(states))
+    if failed:
+        key, why = next(iter(failed.items()))
+        raise ValueError(f"{len(failed)} state(s) failed (rerun to retry them), e.g. {key}: {why}")
+    return sweep_tables(outdir)
+
+
+def _sweep_state(st: dict, *, sdir: str, s0, ftol, max_iter, epsilons, n_cells, deadline) -> None:
+    """One task of :func:`restoring_sweep`: minimise one state and probe it, unless ``deadline``
+    (seconds since the epoch) has passed; writes the forces CSV, the minimised points and last
+    the JSON that marks the state done (each atomically)."""
     import json
     import time
     from pathlib import Path
@@ -518,35 +576,22 @@ def restoring_sweep(outdir, *, sigma=PAPER_SIGMAS, s0: float = 5.5, n_states: in
     from .._atomic import atomic_path, write_text_atomic
     from ..sim import State, load_state, save_state
 
-    t0 = time.perf_counter()
-    if states is None:
-        states = sweep_states(sigma, s0=s0, n_states=n_states, table_dir=table_dir, start_sigma=start_sigma)
-    sdir = Path(outdir) / "states"
-    sdir.mkdir(parents=True, exist_ok=True)
-    it = states.itertuples()
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(it, total=len(states), desc="minimise + displace", unit="state")
-    for st in it:
-        if (sdir / f"{st.state}.json").exists():
-            continue
-        if max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s:
-            break
-        d = load_state(st.path)
-        t1 = time.perf_counter()
-        row, fr, pts = _minimise_and_probe(d.positions, d.types, d.box, s0=s0, sigma=st.sigma, ftol=ftol,
-                                           max_iter=max_iter, epsilons=epsilons, n_cells=n_cells,
-                                           seed=int(st.snapshot))
-        key = {"state": st.state, "sigma": st.sigma, "grid_sigma": st.grid_sigma, "run_id": st.run_id,
-               "snapshot": int(st.snapshot), "s0": s0}
-        with atomic_path(sdir / f"{st.state}.forces.csv") as tmp:
-            fr.assign(**key).to_csv(tmp, index=False)
-        save_state(sdir / f"{st.state}.npz", State.from_configuration(pts, d.types, d.box), configuration_only=True)
-        write_text_atomic(sdir / f"{st.state}.json",
-                          json.dumps({**key, **row, "ftol": ftol, "max_iter": max_iter,
-                                      "seconds": time.perf_counter() - t1}, indent=1))
-    return sweep_tables(outdir)
+    sdir = Path(sdir)
+    if (sdir / f"{st['state']}.json").exists() or (deadline is not None and time.time() >= deadline):
+        return
+    d = load_state(st["path"])
+    t1 = time.perf_counter()
+    row, fr, pts = _minimise_and_probe(d.positions, d.types, d.box, s0=s0, sigma=st["sigma"], ftol=ftol,
+                                       max_iter=max_iter, epsilons=epsilons, n_cells=n_cells,
+                                       seed=int(st["snapshot"]))
+    key = {"state": st["state"], "sigma": st["sigma"], "grid_sigma": st["grid_sigma"], "run_id": st["run_id"],
+           "snapshot": int(st["snapshot"]), "s0": s0}
+    with atomic_path(sdir / f"{st['state']}.forces.csv") as tmp:
+        fr.assign(**key).to_csv(tmp, index=False)
+    save_state(sdir / f"{st['state']}.npz", State.from_configuration(pts, d.types, d.box), configuration_only=True)
+    write_text_atomic(sdir / f"{st['state']}.json",
+                      json.dumps({**key, **row, "ftol": ftol, "max_iter": max_iter,
+                                  "seconds": time.perf_counter() - t1}, indent=1))
 
 
 def scaling_exponents(forces: pd.DataFrame, scaling: pd.DataFrame, by=("sigma",), floor: float = NOISE_FLOOR

@@ -113,7 +113,7 @@ def test_label_path_table_is_measured_cached_and_resumed(tmp_path, monkeypatch):
     files = sorted(tmp_path.rglob("*.json"))
     assert len(files) == 2
     files[0].unlink()
-    with pytest.raises(AssertionError, match="recomputed"):
+    with pytest.raises(ValueError, match="AssertionError: recomputed"):
         lp.label_path_snapshots(table, table.path, res, progress=False, cache=tmp_path)
     monkeypatch.undo()
     lp.label_path_snapshots(table, table.path, res, progress=False, cache=tmp_path)
