@@ -85,3 +85,17 @@ def saved_figures(monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", savefig)
     return saved
+
+
+# ---------------------------------------------------------------------------- markers
+#: the tests of hitgeom's numba kernels (geometry engines, dynamics, label smoothing): the
+#: subset :mod:`tests.test_boundscheck` reruns with numba's bounds checking on
+KERNEL_TESTS = ("tests/geometry/", "tests/sim/test_dynamics.py", "tests/measure/test_labels.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    root = config.rootpath
+    for item in items:
+        rel = item.path.relative_to(root).as_posix() if item.path.is_relative_to(root) else ""
+        if rel.startswith(KERNEL_TESTS):
+            item.add_marker(pytest.mark.kernels)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import write_text_atomic
-from ..signatures_registry import CALIBRATION_SIGNATURES
+from ..signatures_registry import CALIBRATION_SIGNATURES, ESTIMATE_SIGNATURES
 from .campaign import RunSpec
 from .provenance import provenance
 from .stationarity import window_drift
@@ -127,7 +127,7 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
             write_text_atomic(part, json.dumps(rows))
         rows.sort(key=lambda r: r["step"])
         window = rows[-spec.snapshots:]
-        test = window_drift(window, SIGNATURES) if spec.extend_snapshots else None
+        test = window_drift(window, SIGNATURES, decisive=ESTIMATE_SIGNATURES) if spec.extend_snapshots else None
         more = spec.extension(len(rows)) if test is not None and not test["settled"] else []
         if not more:
             break

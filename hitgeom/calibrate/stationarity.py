@@ -10,8 +10,13 @@ sequence flags 10-17 % of stationary AR(1) windows of 20 at lag-1 correlation 0.
 |z| > 3; this test at p < 0.01 flags 1.1 %, 1.7 % and 4.3 % at correlation 0, 0.6 and 0.8,
 measured on 4000 synthetic windows each).
 
-The price of that honesty is power: one run's window detects only a strong trend (a linear
-change over a window of 20 of 4 snapshot spreads in 52 % of windows, of 8 in 97 %). Weak drifts
+The price of that honesty is power: at p < 0.01 one run's window detects a linear change over a
+window of 20 of 4 snapshot spreads in 52 % of windows, of 8 in 97 %. A run is therefore judged
+at p < 0.05 per signature (:data:`DRIFT_P`), on the signatures the estimate combines: about a
+third of stationary windows are extended once by chance (a cost in CPU, not in data), while a
+slow creep such as registry's at low tension (0.07 over t = 500 at t = 1000, sigma = 0.1,
+p = 0.03) is not averaged in as if settled. A signature that still drifts in a run's final
+window is left out of that grid point's averages (the run's other signatures are kept). Weak drifts
 common to many runs are what the campaign-level test, :func:`hitgeom.calibrate.table.drift_test`
 (the per-point changes of every run pooled over the grid), is for. A run with a drifting
 signature is extended (``hitgeom.calibrate.runner``), and one that never settles is kept out of
@@ -24,7 +29,7 @@ import numpy as np
 from scipy import stats
 
 #: per-signature p-value below which a window's trend counts as drift
-DRIFT_P = 0.01
+DRIFT_P = 0.05
 #: batches a window is cut into
 BATCHES = 5
 
@@ -70,7 +75,7 @@ def trend_test(values, *, batches: int = BATCHES) -> dict:
     return {"t": float(t), "p": float(p), "change": float(change), "n": n}
 
 
-def window_drift(rows: list[dict], signatures, *, p_threshold: float = DRIFT_P,
+def window_drift(rows: list[dict], signatures, *, decisive=None, p_threshold: float = DRIFT_P,
                  batches: int = BATCHES) -> dict:
     """The drift test of a run's window, signature by signature.
 
@@ -79,6 +84,9 @@ def window_drift(rows: list[dict], signatures, *, p_threshold: float = DRIFT_P,
     rows : list of dict
         The window's snapshot rows in time order (each holding every signature).
     signatures : sequence of str
+        The signatures tested.
+    decisive : sequence of str, optional
+        Those whose drift makes the run unsettled (default: all tested).
     p_threshold : float
         A signature whose trend has ``p`` below this drifts.
     batches : int
@@ -86,9 +94,10 @@ def window_drift(rows: list[dict], signatures, *, p_threshold: float = DRIFT_P,
     Returns
     -------
     dict
-        ``tests`` (signature -> :func:`trend_test` result), ``drifting`` (the signatures whose
-        trend is significant) and ``settled`` (none is).
+        ``tests`` (signature -> :func:`trend_test` result), ``drifting`` (the tested signatures
+        whose trend is significant) and ``settled`` (no decisive signature drifts).
     """
     tests = {k: trend_test([r[k] for r in rows], batches=batches) for k in signatures}
     drifting = sorted(k for k, r in tests.items() if not np.isnan(r["p"]) and r["p"] < p_threshold)
-    return {"tests": tests, "drifting": drifting, "settled": not drifting}
+    decisive = set(signatures if decisive is None else decisive)
+    return {"tests": tests, "drifting": drifting, "settled": not decisive & set(drifting)}

@@ -32,9 +32,9 @@ GRID = ["s0", "sigma"]
 
 def _snapshot_rows(result: dict) -> list[dict]:
     keys = ("run_id", "s0", "sigma", "replicate", "seed", "n")
-    settled = bool(result.get("settled", True))
+    drifting = " ".join(result.get("drifting") or [])
     return [{**{k: result[k] for k in keys}, **row, "in_window": bool(row.get("in_window", True)),
-             "settled": settled} for row in result["snapshots"]]
+             "drifting": drifting} for row in result["snapshots"]]
 
 
 def _run_row(result: dict) -> dict:
@@ -55,13 +55,21 @@ def _run_row(result: dict) -> dict:
 
 def averaged_rows(snapshots: pd.DataFrame) -> pd.DataFrame:
     """The snapshot rows that enter a table's averages: those of each run's final measurement
-    window (``in_window``) of runs that settled (``settled``); every row of a table without
-    those columns."""
-    keep = np.ones(len(snapshots), bool)
-    for col in ("in_window", "settled"):
-        if col in snapshots.columns:
-            keep &= snapshots[col].fillna(True).astype(bool).to_numpy()
-    return snapshots[keep] if not keep.all() else snapshots
+    window (``in_window``); every row of a table without that column."""
+    if "in_window" not in snapshots.columns:
+        return snapshots
+    keep = snapshots["in_window"].fillna(True).astype(bool).to_numpy()
+    return snapshots if keep.all() else snapshots[keep]
+
+
+def drifts(snapshots: pd.DataFrame, signature: str) -> np.ndarray:
+    """Per row: whether ``signature`` still drifts in the final window of the row's run
+    (``drifting``, the space-separated names of those that do); such values are left out of
+    the averages of that signature."""
+    if "drifting" not in snapshots.columns:
+        return np.zeros(len(snapshots), bool)
+    names = snapshots["drifting"].fillna("").astype(str)
+    return names.str.split().apply(lambda d: signature in d).to_numpy(bool)
 
 
 def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
@@ -77,7 +85,8 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
     (pooled over runs) and ``between`` the spread of the runs' true means (the excess of the run
     means' scatter over what ``within`` explains, floored at 0; NaN for one run): a run's
     snapshots are correlated, so one run says nothing about how much another run at the same
-    point differs (:func:`between_run_ratio`). Only :func:`averaged_rows` enter.
+    point differs (:func:`between_run_ratio`). Only :func:`averaged_rows` enter, and a
+    signature's values from runs where it still :func:`drifts` do not.
     """
     snapshots = averaged_rows(snapshots)
     rows = []
@@ -87,7 +96,7 @@ def aggregate(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.DataFrame:
         half = g.groupby("run_id")["snapshot"].transform(lambda s: s > s.median())
         for k in signatures:
             v = g[k].to_numpy(float)
-            ok = np.isfinite(v)
+            ok = np.isfinite(v) & ~drifts(g, k)
             mean = float(np.mean(v[ok])) if ok.any() else np.nan
             std = float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan
             sem = std / np.sqrt(ok.sum()) if ok.sum() > 1 else np.nan
@@ -117,8 +126,8 @@ def between_run_ratio(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.Data
     Per signature, ``ratio`` = sum over points of the between-run variance (the variance of the
     run means less the within-run variance over the snapshots per run; unbiased, so not floored
     per point) over the sum of the within-run variances, floored at 0 in the end; ``points`` the
-    number of replicated points it rests on (ratio NaN without any). Only :func:`averaged_rows`
-    enter.
+    number of replicated points it rests on (ratio NaN without any). The rows are those
+    :func:`aggregate` averages.
     """
     snapshots = averaged_rows(snapshots)
     rows = []
@@ -126,7 +135,7 @@ def between_run_ratio(snapshots: pd.DataFrame, signatures=SIGNATURES) -> pd.Data
         num = den = 0.0
         points = 0
         for _, g in snapshots.groupby(GRID, sort=False):
-            g = g[np.isfinite(g[k].to_numpy(float))]
+            g = g[np.isfinite(g[k].to_numpy(float)) & ~drifts(g, k)]
             by_run = g.groupby("run_id")[k]
             if by_run.ngroups < 2:
                 continue

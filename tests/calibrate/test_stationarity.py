@@ -41,14 +41,14 @@ def test_the_trend_test_holds_its_level_on_correlated_stationary_windows_and_fin
 
 
 def _fake_measure(drifting_sigma):
-    """measure_state that reads the step from a counter: signatures constant + noise, except a
-    steady linear trend in registry at ``drifting_sigma``."""
+    """measure_state that counts its calls: every signature alternates about a constant (no
+    trend in any batch of two), except a steady linear trend in registry at ``drifting_sigma``."""
     calls = {"n": 0}
     rng = np.random.default_rng(0)
 
     def fake(positions, types, box):
         calls["n"] += 1
-        row = {k: float(rng.normal()) for k in runner.SIGNATURES}
+        row = {k: (-1.0) ** calls["n"] for k in runner.SIGNATURES}
         row.update({"n_cells": 32, "n_interface_cells": 10, "n_bulk_cells": 10, "n_heterotypic_facets": 5,
                     "mean_shape_index": 5.5})
         if fake.sigma == drifting_sigma:
@@ -79,24 +79,32 @@ def test_a_drifting_run_is_extended_to_max_steps_reported_and_kept_out_of_the_av
     # three states kept per run, evenly over the final window (snapshots 4 .. 13)
     kept = sorted(int(f.stem.split("_")[1]) for f in (tmp_path / "work" / drift["run_id"]).glob("snapshot_*.npz"))
     assert kept == [4, 8, 13]
-    # the table keeps the unsettled run on record but out of the averages
+    # the table keeps the unsettled run on record; its drifting signature stays out of the
+    # averages, its other signatures (over its final window) enter
     table = CalibrationTable.from_results(list(results.values()), camp)
     assert table.meta["unsettled"] == [drift["run_id"]]
     assert table.runs.set_index("sigma").loc[1.0, "settled"] == False  # noqa: E712
-    assert list(table.aggregate["sigma"]) == [0.0]
+    agg = table.aggregate.set_index("sigma")
+    assert np.isnan(agg.loc[1.0, "registry_mean"]) and agg.loc[1.0, "n_snapshots"] == 10
+    rows = table.snapshots[(table.snapshots.sigma == 1.0) & table.snapshots.in_window]
+    assert agg.loc[1.0, "s_bulk_mean"] == pytest.approx(rows["s_bulk"].mean())
     calm_rows = table.snapshots[table.snapshots.sigma == 0.0]
-    assert table.aggregate["registry_mean"].iloc[0] == pytest.approx(calm_rows["registry"].mean())
+    assert agg.loc[0.0, "registry_mean"] == pytest.approx(calm_rows["registry"].mean())
     # the result file is strict JSON
     json.loads((tmp_path / "runs" / f"{drift['run_id']}.json").read_text(), parse_constant=pytest.fail)
 
 
-def test_window_rows_only_enter_the_aggregate():
+def test_window_rows_only_enter_the_aggregate_and_a_drifting_signature_not_at_all():
     import pandas as pd
 
-    rows = [{"run_id": "r", "s0": 5.5, "sigma": 0.0, "snapshot": k, "n_interface_cells": 10,
-             "in_window": k >= 2, "settled": True, **{s: float(k) for s in runner.SIGNATURES}} for k in range(6)]
+    rows = [{"run_id": run, "s0": 5.5, "sigma": 0.0, "snapshot": k, "n_interface_cells": 10,
+             "in_window": k >= 2, "drifting": "registry" if run == "b" else "",
+             **{s: float(k) + (10.0 if run == "b" else 0.0) for s in runner.SIGNATURES}}
+            for run in ("a", "b") for k in range(6)]
     agg = aggregate(pd.DataFrame(rows))
-    assert agg["n_snapshots"].iloc[0] == 4 and agg["registry_mean"].iloc[0] == pytest.approx(3.5)
+    assert agg["n_snapshots"].iloc[0] == 8
+    assert agg["registry_mean"].iloc[0] == pytest.approx(3.5)  # run a's window only
+    assert agg["s_bulk_mean"].iloc[0] == pytest.approx(8.5)  # both runs' windows
 
 
 def test_protocols_that_cannot_work_are_refused():
