@@ -65,3 +65,68 @@ class Facets(NamedTuple):
     avec: np.ndarray
     area: np.ndarray
     cen: np.ndarray
+
+
+class Spheres(NamedTuple):
+    """Tetrahedra whose circumspheres :func:`._verify.shell_violations` checks.
+
+    Attributes
+    ----------
+    P : (M, 3) float64 ndarray
+        The vertices (extended points; a Bowyer-Watson state's rows below ``first`` are its
+        super-vertices).
+    S : (K, 4) int64 ndarray
+        The tetrahedra.
+    H : (K, 3) float64 ndarray
+        Their circumcentres.
+    src : (K,) int64 ndarray
+        The tetrahedron whose circumcentre each uses (empty: its own).
+    R2 : (K,) float64 ndarray
+        Squared circumradii that go with ``H`` (empty: recomputed from a vertex).
+    """
+
+    P: np.ndarray
+    S: np.ndarray
+    H: np.ndarray
+    src: np.ndarray
+    R2: np.ndarray
+
+
+class Region(NamedTuple):
+    """The periodic point set and the padded region an extended set covers.
+
+    Attributes
+    ----------
+    X : (N, 3) float64 ndarray
+        The original points.
+    box : (3,) float64 ndarray
+        Box lengths.
+    nc : (3,) int64 ndarray
+        Cells of the search grid along each axis.
+    lo, hi : (3,) float64 ndarray
+        The padded region ``[lo, hi)`` whose images the extended set holds.
+    """
+
+    X: np.ndarray
+    box: np.ndarray
+    nc: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+class Presence(NamedTuple):
+    """Which images an extended set holds, for points that moved since it was built.
+
+    Attributes
+    ----------
+    check : bool
+        Search every sphere that leaves the region and count a present point inside it too.
+    table : (N, (2 layers + 1)^3) bool ndarray
+        Whether each image is in the extended set (empty: by the region alone).
+    layers : int
+        Image layers the table spans.
+    """
+
+    check: bool
+    table: np.ndarray
+    layers: int

@@ -10,6 +10,7 @@ from scipy.spatial import Delaunay, QhullError
 
 from . import _bowyer_watson as BW
 from . import _simplex, _verify
+from ._arrays import Presence, Region, Spheres
 from ._images import image_shell
 from ._validate import GeometryError, find_coincident
 
@@ -157,9 +158,10 @@ def check_state(st: BWState, points, box, present: bool, table=NO_TABLE, layers:
     the search grid, ``_grid(box, n)`` unless given."""
     n = points.shape[0]
     nc = _grid(box, n) if nc is None else nc
-    return _verify.shell_violations(st.V, points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi,
-                              st.S[: st.n_tets], st.C[: st.n_tets], IDENTITY, 4, n, int(max(64, 8 * nc.prod())),
-                              present, table, layers, st.R2[: st.n_tets])
+    spheres = Spheres(st.V, st.S[: st.n_tets], st.C[: st.n_tets], IDENTITY, st.R2[: st.n_tets])
+    region = Region(points, box, nc, st.lo if lo is None else lo, st.hi if hi is None else hi)
+    return _verify.shell_violations(spheres, region, 4, n, int(max(64, 8 * nc.prod())),
+                                    Presence(bool(present), table, int(layers)))
 
 
 def insert_images(st: BWState, points, box, rows) -> bool:
@@ -277,8 +279,8 @@ def triangulate_qhull(points: np.ndarray, box: np.ndarray) -> Triangulation:
         S, NB, opts = _qhull(P, points, box)
         H, U, D, E = _simplex.circumcentres(P, S)
         src = _simplex.flat_sources(S, NB, D, E, FLAT_TOL)
-        n_bad, _, _ = _verify.shell_violations(P, points, box, nc, lo, hi, S, H, src, 0, n, max_cells, False,
-                                          NO_TABLE, 0, NO_RADII)
+        n_bad, _, _ = _verify.shell_violations(Spheres(P, S, H, src, NO_RADII), Region(points, box, nc, lo, hi),
+                                               0, n, max_cells, Presence(False, NO_TABLE, 0))
         # an original on the hull of the extended set (a void in the padding, as when all points
         # of a tiny box sit at one end) has an open star that no circumsphere test can see
         open_star = bool(((S < n).any(axis=1) & (NB < 0).any(axis=1)).any())

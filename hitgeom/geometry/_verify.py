@@ -63,9 +63,13 @@ def _wrap_cell(g, m):
 
 
 @njit(cache=True)
-def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, check_present,
-                     present, layers, R2):
+def shell_violations(spheres, region, first, N, max_cells, presence):
     """Check that the Delaunay tetrahedra around the original points are those of the periodic set.
+
+    ``spheres`` (:class:`._arrays.Spheres`: ``P, S, H, src, R2``) are the tetrahedra and their
+    circumcentres, ``region`` (:class:`._arrays.Region`: ``X, box, nc, lo, hi``) the periodic
+    set, its search grid and the padded region, ``presence`` (:class:`._arrays.Presence`:
+    ``check, table, layers``) what is known of the images held.
 
     A tetrahedron with an original vertex is Delaunay for the infinite periodic point set when
     its circumsphere holds no periodic image that was left out of the extended set ``P`` (the
@@ -74,11 +78,11 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
     vertices ``first .. first + N - 1``; a tetrahedron that joins one to a vertex below ``first``
     (a Bowyer-Watson super-vertex) is a fatal violation.
 
-    With ``check_present`` every such sphere is searched, and a present point strictly inside it
+    With ``presence.check`` every such sphere is searched, and a present point strictly inside it
     also counts as a (fatal) violation: the tetrahedra around the originals are then verified
     to be Delaunay for the whole periodic set, whatever built them.
 
-    ``present`` (N, (2 layers + 1)^3) bool, when not empty, says which images are in the
+    ``presence.table`` (N, (2 layers + 1)^3) bool, when not empty, says which images are in the
     extended set (for points that have moved since it was built); spheres inside ``[lo, hi)``
     still skip the search, so the caller shrinks that region by the largest displacement.
 
@@ -98,6 +102,9 @@ def shell_violations(P, X, box, nc, lo, hi, S, H, src, first, N, max_cells, chec
         The left-out images found inside spheres, as (original index, shift x, y, z); an image
         may be listed more than once.
     """
+    P, S, H, src, R2 = spheres.P, spheres.S, spheres.H, spheres.src, spheres.R2
+    X, box, nc, lo, hi = region.X, region.box, region.nc, region.lo, region.hi
+    check_present, present, layers = presence.check, presence.table, presence.layers
     counts, order = _bin_points(X, box, nc)
     n_bad = 0
     n_fatal = 0
