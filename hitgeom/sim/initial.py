@@ -7,6 +7,7 @@ import numpy as np
 
 from .. import data
 from .dynamics import State, random_unit_vectors
+from ..data import lattices
 from .params import SimParams
 
 
@@ -16,9 +17,9 @@ def cube_box(n: int) -> np.ndarray:
 
 
 def random_points(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Poisson points in the cube of volume n."""
-    box = cube_box(n)
-    return rng.uniform(0.0, 1.0, (n, 3)) * box, box
+    """Poisson points in the cube of volume n (:func:`hitgeom.data.random_points` with the
+    run's generator)."""
+    return lattices.random_points(n, seed=rng, box=cube_box(n))
 
 
 def _best_reps(count: int, cell: np.ndarray):
