@@ -56,7 +56,8 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
         dask-jobqueue on a SLURM cluster). Default: a local cluster with one single-threaded
         worker process per core.
     n_workers : int, optional
-        Workers of the local cluster (default: the number of cores).
+        Workers of the local cluster (default: the number of cores); 1 runs the runs one after
+        another in this process, without a cluster.
     progress : bool
         Progress bar of runs done, with ETA (tqdm, stderr).
 
@@ -77,7 +78,7 @@ def calibrate(campaign: Campaign, outdir, *, scheduler: str | None = None, n_wor
     keys = {f"hitgeom-{campaign.name}-{spec.run_id}": spec.run_id for spec in todo}
     failed = run_tasks(run_calibration, todo, keys=list(keys), kwargs={"outdir": str(outdir), "keep_work": keep_work},
                        scheduler=scheduler, n_workers=n_workers, progress=progress, desc="calibrate", unit="run",
-                       total=len(campaign.runs()), inline=False)
+                       total=len(campaign.runs()))
     failed = {keys[k]: v for k, v in failed.items()}
     table = write_table(campaign, outdir)
     if failed:
