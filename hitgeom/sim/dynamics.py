@@ -74,7 +74,8 @@ class State:
         return self.positions + self.images * self.box
 
     @property
-    def n(self) -> int:
+    def n_cells(self) -> int:
+        """The number of cells."""
         return int(self.positions.shape[0])
 
 

@@ -147,7 +147,7 @@ class Simulation:
     # ------------------------------------------------------------------ running
     def _observe(self, state: State, info: StepInfo) -> dict:
         tess = info.tessellation
-        n = state.n
+        n = state.n_cells
         row = {
             "step": state.step, "time": state.step * self.params.dt, "energy": info.energy,
             "energy_per_cell": info.energy / n,

@@ -20,7 +20,7 @@ def frame_of(state):
     f = gsd.hoomd.Frame()
     f.configuration.step = int(state.step)
     f.configuration.box = [float(state.box[0]), float(state.box[1]), float(state.box[2]), 0.0, 0.0, 0.0]
-    f.particles.N = state.n
+    f.particles.N = state.n_cells
     f.particles.types = TYPE_NAMES
     f.particles.typeid = state.types.astype(np.uint32)
     f.particles.position = (state.positions - state.box / 2).astype(np.float32)
