@@ -135,12 +135,21 @@ def test_restoring_sweep_quick(tmp_path, saved_figures):
 
 def test_bcc_constructions_quick(tmp_path):
     assert main(["paper", "bcc-constructions", "-o", str(tmp_path), "--quick"]) == 0
-    s = pd.read_csv(tmp_path / "bcc_constructions.csv").set_index("tension")
-    assert list(s.index) == ["strip", "interface", "all"] and (s["relax"] == "rigid").all()
+    s = pd.read_csv(tmp_path / "bcc_constructions.csv")
+    assert list(zip(s["construction"], s["tension"])) == [
+        ("string", "strip"), ("string", "interface"), ("string", "all"), ("layer", "strip"), ("layer", "interface"),
+        ("block", "strip"), ("block", "all")] and (s["relax"] == "rigid").all()
     k = pd.read_csv(tmp_path / "bcc_constructions_kinks.csv")
-    # the rigid slide is smooth at the straight-across position: slopes vanish like h
-    k1 = k[(k["end"] == 1.0) & (k["tension"] == "interface")].sort_values("h")
+    # the rigid string slide is smooth at the straight-across position: slopes vanish like h
+    k1 = k[(k["end"] == 1.0) & (k["tension"] == "interface") & (k["construction"] == "string")].sort_values("h")
     assert abs(k1["area_slope"].iloc[0]) < 0.6 * abs(k1["area_slope"].iloc[-1])
+    # the layer slide has a kink there: the slope stays finite down to h = 1e-5
+    k2 = k[(k["end"] == 1.0) & (k["construction"] == "layer")].sort_values("h")
+    assert k2["area_slope"].min() > 15.0
+    lay = s.set_index(["construction", "tension"]).loc[("layer", "interface")]
+    assert lay["R1_minimum_from_sigma"] == pytest.approx(3.729, abs=2e-3)
+    g = pd.read_csv(tmp_path / "bcc_slides_ground_state.csv")
+    assert set(g["construction"]) == {"layer", "block"} and (tmp_path / "bcc_slides.png").stat().st_size > 0
 
 
 def test_restoring_sweep_grown_quick(tmp_path, capsys):

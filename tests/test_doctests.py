@@ -6,7 +6,8 @@ import importlib
 import pytest
 
 MODULES = ["hitgeom.geometry.tessellation", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run",
-           "hitgeom.sim.initial", "hitgeom.sim.io", "hitgeom.sim.minimize", "hitgeom.signatures_registry"]
+           "hitgeom.sim.initial", "hitgeom.sim.io", "hitgeom.sim.minimize", "hitgeom.signatures_registry",
+           "hitgeom.paper.toy.bcc_slides"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -31,6 +31,9 @@ LAYERS = {
     # a module may sit above its package (the longest prefix decides): the Potts tissues smooth
     # their boundaries with measure's filter, so nothing below measure may import them
     "data.potts": 3,
+    # the paper's toy models are the paper's constructions on top of the model (sim) and the
+    # geometry; see test_the_toy_models_build_on_the_model_alone
+    "paper.toy": 6,
 }
 #: the package itself: its __init__ may import only the bottom layer (it must stay cheap)
 PACKAGE_LAYER = 0
@@ -127,6 +130,18 @@ def test_measure_depends_on_nothing_above_it_nor_on_the_simulator():
             for line, target, _ in _imports(path, parts, is_pkg):
                 assert target[:1] != ("sim",), f"{path}:{line} imports {_name(target)}"
                 assert _layer(target) <= LAYERS["measure"], f"{path}:{line} imports {_name(target)}"
+
+
+def test_the_toy_models_build_on_the_model_alone():
+    """hitgeom.paper.toy (the paper's constructions) uses the simulator's energy and minimisers,
+    the geometry and the lattices, and nothing of the measuring / estimating stack above them."""
+    allowed = {"geometry", "data", "sim"}
+    for path, parts, is_pkg in MODULES:
+        if parts[:2] == ("paper", "toy"):
+            for line, target, _ in _imports(path, parts, is_pkg):
+                ok = target[:2] == ("paper", "toy") or target[:1] in {(a,) for a in allowed} or \
+                    _layer(target) == 0
+                assert ok, f"{path}:{line} imports {_name(target)}"
 
 
 def _private(parts: tuple, names: tuple) -> list[str]:

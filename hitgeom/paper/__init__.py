@@ -14,7 +14,13 @@
   tensions at N = 512, resumable), :func:`sorting_table`, :func:`domain_structure` (same-type
   domains and interface area of a tissue), :func:`sorting_domains` (of a campaign's end states)
   and :func:`flat_bilayer` (the DP_max construction).
-- The toy models live in :mod:`hitgeom.sim.toy`.
+- :mod:`.definitions` — the paper's definitions beside ours (``python -m
+  hitgeom.paper.definitions``): heights and registry against the planes z = const
+  (:func:`~.definitions.heights_registry_table`), and three readings of a cell's long axis
+  (:func:`~.definitions.orientation_table`, :func:`~.definitions.vertex_moments`: the paper's
+  code's vertex tensor).
+- :mod:`.toy` — the paper's toy models (prisms, the nine-cell calculation, the BCC and HCP
+  registry slides), exactly constructed tissues built on the simulator's energy.
 """
 
 from .bilayer import (CURVES, BilayerGeometry, bilayer_geometry, nearest, registry_map, registry_onset,

@@ -7,7 +7,6 @@ makes the expensive ones small (the test suite's setting).
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -240,7 +239,7 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
 
 def prisms(outdir: Path, **_) -> dict:
     """New facets of a hexagonal prism pushed perpendicular / parallel to the interface (SM)."""
-    from ..sim.toy import prism_perturbation
+    from .toy import prism_perturbation
 
     rows = []
     for direction in ("perpendicular", "parallel"):
@@ -254,7 +253,7 @@ def prisms(outdir: Path, **_) -> dict:
 
 def nine_cell(outdir: Path, **_) -> dict:
     """The SM's 2D nine-cell calculation against its leading-order expression (eq. S5)."""
-    from ..sim.toy import nine_cell_energy, paper_expansion
+    from .toy import nine_cell_energy, paper_expansion
 
     plt = _agg()
     eps = np.geomspace(1e-4, 2e-2, 25)
@@ -279,7 +278,7 @@ def nine_cell(outdir: Path, **_) -> dict:
 def bcc(outdir: Path, *, quick=False, **_) -> dict:
     """The BCC toy (paper figure "bcc_panel"): rigid string slides, tension on the strip between
     the two strings and on all the sliding string's heterotypic facets."""
-    from ..sim.toy import bcc as toy
+    from .toy import bcc as toy
 
     plt = _agg()
     registry = np.linspace(0.0, 1.0, 21 if quick else 81)
@@ -317,79 +316,110 @@ def bcc(outdir: Path, *, quick=False, **_) -> dict:
             "sigma_c": _csv(pd.DataFrame(crit), outdir / "bcc_sigma_c.csv"), "figure": _png(fig, outdir / "bcc.png")}
 
 
-#: one-sided offsets (in R) at which :func:`bcc_constructions` reads the slopes at R = 0 and 1
+#: one-sided offsets (in R) at which :func:`bcc_constructions` reads the slopes at R = 0 and 1:
+#: the string's, and the layer and block slides' (down to 1e-5: a kink keeps its slope)
 KINK_STEPS = (0.02, 0.01, 0.005, 0.0025)
-
-
-def _kink_slopes(scan: pd.DataFrame, steps=KINK_STEPS) -> pd.DataFrame:
-    """One-sided slopes of the shared area and of the shape energy at the symmetry points R = 0
-    and 1 of a sigma-independent scan: [X(m -+ h) - X(m)] / h for h in ``steps``. E(R) is even
-    about both points, so a slope that stays finite as h -> 0 is a kink (a cusp once it
-    rises), one that goes to 0 like h a smooth extremum."""
-    g = scan.drop_duplicates("slide").set_index("slide")
-    rows = []
-    for end, sign in ((0.0, 1.0), (1.0, -1.0)):
-        for h in steps:
-            a, b = g.loc[end], g.loc[round(end + sign * h, 10)]
-            rows.append({"end": end, "h": h, "area_slope": (b["shared_area"] - a["shared_area"]) / h,
-                         "shape_slope": (b["shape_energy"] - a["shape_energy"]) / h})
-    return pd.DataFrame(rows)
+SLIDE_KINK_STEPS = (1e-2, 1e-3, 1e-4, 1e-5)
 
 
 def bcc_constructions(outdir: Path, *, quick=False, **_) -> dict:
-    """Does any construction of the BCC toy give the paper's cusp-like minima? Tension on the
-    strip, on the sliding string's heterotypic facets ("interface") or on every heterotypic
-    facet ("all"); the rest of the crystal rigid or relaxed at zero tension ("shape"); with
-    tension "interface", also relaxed with the tension on ("full") at sigma = 2 and 3."""
-    from ..sim.toy import bcc as toy
+    """Does any construction of the BCC toy give the paper's cusp-like minima?
+
+    The string (a row of two cells, :mod:`hitgeom.paper.toy.bcc`): tension on the strip, on the
+    sliding string's heterotypic facets ("interface") or on every heterotypic facet ("all");
+    the rest of the crystal rigid or relaxed at zero tension ("shape"); with tension
+    "interface", also relaxed with the tension on ("full") at sigma = 2 and 3. The layer and
+    block slides (:mod:`hitgeom.paper.toy.bcc_slides`): rigid with the tension on the strip
+    or the whole interface, relaxed at zero tension, and relaxed with the model's tension
+    ("all") on at sigma = 2, 3, 4. ``quick``: the rigid cases only, on coarser grids."""
+    from .toy.bcc_constructions import read_construction
 
     sigmas = np.concatenate([[0.001, 0.25, 0.5, 0.75], np.arange(1.0, 4.0001, 0.25)])
+    step = 0.25 if quick else 0.05
+    slide_sigmas = np.round(np.concatenate([[0.001], np.arange(step, 4.5001, step)]), 6)
     grid = np.linspace(0.0, 1.0, 11 if quick else 41)
-    fine = np.round(np.concatenate([[h, 1.0 - h] for h in KINK_STEPS]), 10)
-    cases = [("strip", False), ("interface", False), ("all", False)]
+    cases = [("string", "strip", False), ("string", "interface", False), ("string", "all", False)]
     if not quick:
-        cases += [("interface", "shape"), ("all", "shape"), ("interface", "full")]
-    summary, kinks, minima = [], [], []
-    for tension, relax in cases:
-        t0 = time.perf_counter()
-        if relax == "full":
-            full_sigmas = (2.0, 3.0)
-            scan = pd.concat([toy.bcc_string_scan(sg, np.linspace(0.0, 1.0, 11), relax="full", tension=tension)
-                              for sg in full_sigmas], ignore_index=True)
-            gs = toy.ground_state_registry(full_sigmas, relax="full", scan=scan)
-            kink = pd.DataFrame()
-        else:
-            scan = toy.bcc_string_scan(0.0, np.unique(np.concatenate([grid, fine])), relax=relax, tension=tension)
-            kink = _kink_slopes(scan)
-            on_grid = scan[np.isin(np.round(scan["slide"], 10), np.round(grid, 10))]
-            gs = toy.ground_state_registry(sigmas, relax=relax, scan=on_grid)
-        mins = gs.attrs["minima"]
-        label = {"tension": tension, "relax": relax or "rigid"}
-        at = gs.set_index("sigma")["registry"]
-        row = {**label, "sigma_c": gs.attrs["sigma_c"], "cusp_onset": gs.attrs["cusp_onset"],
-               "n_cusp_minima": int((mins["kind"] == "cusp").sum()), "n_minima": len(mins),
-               **{f"R_ground_sigma{sg:g}": float(at.get(sg, np.nan)) for sg in (1.0, 2.0, 3.0, 4.0)},
-               "max_force": float(scan["max_force"].max()) if "max_force" in scan else np.nan,
-               "seconds": time.perf_counter() - t0}
-        if len(kink):
-            k1 = kink[kink["end"] == 1.0].sort_values("h")
-            row.update(area_slope_R1=float(k1["area_slope"].iloc[0]), shape_slope_R1=float(k1["shape_slope"].iloc[0]),
-                       area_slope_R1_coarse=float(k1["area_slope"].iloc[-1]),
-                       shape_slope_R1_coarse=float(k1["shape_slope"].iloc[-1]))
-            kinks.append(kink.assign(**label))
-        summary.append(row)
-        minima.append(mins.assign(**label))
-    out = {"summary": _csv(pd.DataFrame(summary), outdir / "bcc_constructions.csv"),
-           "minima": _csv(pd.concat(minima, ignore_index=True), outdir / "bcc_constructions_minima.csv")}
-    if kinks:
-        out["kinks"] = _csv(pd.concat(kinks, ignore_index=True), outdir / "bcc_constructions_kinks.csv")
+        cases += [("string", "interface", "shape"), ("string", "all", "shape"), ("string", "interface", "full")]
+    cases += [("layer", "strip", False), ("layer", "interface", False), ("block", "strip", False),
+              ("block", "all", False)]
+    if not quick:
+        cases += [("layer", "interface", "shape"), ("block", "all", "shape"), ("layer", "all", "full"),
+                  ("block", "all", "full")]
+    read = []
+    for construction, tension, relax in cases:
+        string = construction == "string"
+        read.append(read_construction(construction, tension, relax, grid=grid, sigmas=sigmas if string else slide_sigmas,
+                                      steps=KINK_STEPS if string else SLIDE_KINK_STEPS,
+                                      full_sigmas=(2.0, 3.0) if string else (2.0, 3.0, 4.0)))
+
+    def table(key, which=lambda r: True):
+        parts = [r[key] for r in read if which(r) and len(r[key])]
+        return pd.concat(parts, ignore_index=True)
+
+    def slides(r):
+        return r["row"]["construction"] != "string"
+
+    out = {"summary": _csv(pd.DataFrame([r["row"] for r in read]), outdir / "bcc_constructions.csv"),
+           "minima": _csv(table("minima"), outdir / "bcc_constructions_minima.csv"),
+           "kinks": _csv(table("kinks"), outdir / "bcc_constructions_kinks.csv"),
+           "slide_scans": _csv(table("scan", slides), outdir / "bcc_slides_scans.csv"),
+           "slide_ground": _csv(table("ground", slides), outdir / "bcc_slides_ground_state.csv")}
+    out["slide_figure"] = _png(_slides_figure(table("scan", slides), table("ground", slides)),
+                               outdir / "bcc_slides.png")
     return out
+
+
+def _slides_figure(scans: pd.DataFrame, ground: pd.DataFrame, sigmas=(1.0, 2.0, 2.5, 3.0, 3.5, 4.0)):
+    """E(R) - E(0) of the layer and block slides for several sigma (one panel per rigid or
+    relaxed case), and the ground-state R versus sigma against the paper's sigma_c ~ 3 and its
+    cusp branch from sigma ~ 2."""
+    plt = _agg()
+    keys = ["construction", "tension", "relax"]
+    cases = list(scans.groupby(keys, sort=False).groups)
+    ncol = 4
+    nrow = -(-(len(cases) + 1) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(15.5, 3.3 * nrow), squeeze=False)
+    cmap = plt.get_cmap("cool")
+    for ax, case in zip(axes.flat, cases):
+        g = scans[(scans[keys] == pd.Series(case, index=keys)).all(axis=1)]
+        g = g[(g["slide"] >= 0) & (g["slide"] <= 1)].sort_values(["sigma", "slide"])
+        for k, sg in enumerate(sigmas):
+            if case[2] == "full":
+                c = g[np.isclose(g["sigma"], sg)]
+                if not len(c):
+                    continue
+                e = c["energy"].to_numpy()
+                x = c["registry"].to_numpy()
+            else:
+                c = g.drop_duplicates("slide")
+                e, x = (c["shape_energy"] + sg * c["shared_area"]).to_numpy(), c["registry"].to_numpy()
+            ax.plot(x, e - e[0], color=cmap(k / max(1, len(sigmas) - 1)), lw=1.2, label=f"sigma = {sg:g}")
+        ax.set_title(f"{case[0]}, tension on {case[1]}, {case[2]}", fontsize=9)
+        ax.set_xlabel("registry R (imposed)")
+        ax.set_ylabel("E(R) - E(0)")
+    axes.flat[0].legend(fontsize=7)
+    ax = axes.flat[len(cases)]
+    for case, gg in ground.groupby(keys, sort=False):
+        if case[2] == "full":
+            ax.plot(gg["sigma"], gg["registry"], "s", ms=5, mfc="none", label=" / ".join(case))
+        else:
+            ax.plot(gg["sigma"], gg["registry"], "-", lw=1.2, label=" / ".join(case))
+    ax.axvline(3.0, color="k", ls="--", lw=0.8, label="paper: sigma_c ~ 3")
+    ax.axvline(2.0, color="k", ls=":", lw=0.8, label="paper: cusp branch from ~ 2")
+    ax.set_xlabel("sigma")
+    ax.set_ylabel("ground-state R")
+    ax.legend(fontsize=6)
+    for extra in list(axes.flat)[len(cases) + 1:]:
+        extra.axis("off")
+    fig.tight_layout()
+    return fig
 
 
 def hcp(outdir: Path, *, quick=False, **_) -> dict:
     """The HCP toy (paper figures "hcp_trial", "hcp_extra"): ground-state registry versus sigma
     for s0 = 5.4 ... 5.7."""
-    from ..sim.toy import hcp_ground_state_registry
+    from .toy import hcp_ground_state_registry
 
     plt = _agg()
     sigmas = [0.001, 0.003, 0.01, 0.031, 0.1, 0.31, 1.0, 3.0]

@@ -1,6 +1,8 @@
 """The paper's 3D Voronoi model with heterotypic interfacial tension.
 
-- :func:`energy_and_forces`: energy (paper eq. 1) and analytic forces.
+- :func:`energy_and_forces`: energy (paper eq. 1) and analytic forces; :func:`energy_of` the
+  energy of a tessellation (optionally with the tension on chosen facets), :func:`cell_energies`
+  each cell's shape and volume part.
 - :class:`SimParams`: validated parameters, loadable from TOML.
 - :class:`State`, :func:`step`: overdamped self-propelled dynamics as a pure step function.
 - :func:`minimize`: FIRE, CG and L-BFGS to a stated force tolerance; :func:`fire` minimises any
@@ -13,7 +15,7 @@
 """
 
 from .dynamics import State, StepInfo, rotate_polarity, step
-from .energy import energy_and_forces, energy_of, heterotypic
+from .energy import cell_energies, energy_and_forces, energy_of, heterotypic
 from .initial import assign_types, dynamics_generator, initial_configuration, initial_state, lattice
 from .io import load_state, save_state
 from .minimize import FireResult, MinimizeResult, VoronoiObjective, fire, minimize
@@ -23,7 +25,7 @@ from .run import Simulation
 
 __all__ = [
     "FireResult", "MinimizeResult", "SimParams", "Simulation", "State", "StepInfo", "VoronoiObjective",
-    "assign_types", "demixing", "dynamics_generator", "energy_and_forces", "energy_of", "fire", "heterotypic",
-    "initial_configuration", "initial_state", "lattice", "load_state", "mean_square_displacement", "minimize",
-    "rotate_polarity", "save_state", "step",
+    "assign_types", "cell_energies", "demixing", "dynamics_generator", "energy_and_forces", "energy_of", "fire",
+    "heterotypic", "initial_configuration", "initial_state", "lattice", "load_state",
+    "mean_square_displacement", "minimize", "rotate_polarity", "save_state", "step",
 ]

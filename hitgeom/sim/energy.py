@@ -29,11 +29,46 @@ def heterotypic(tess: Tessellation, types: np.ndarray) -> np.ndarray:
     return types[p[:, 0]] != types[p[:, 1]]
 
 
-def energy_of(tess: Tessellation, types: np.ndarray, *, s0: float, sigma: float = 0.0, kv: float = 1.0):
+def cell_energies(tess: Tessellation, *, s0: float, kv: float = 1.0) -> np.ndarray:
+    """Shape and volume energy of each cell, ``kv (v_i - 1)^2 + (s_i - s0)^2`` (paper eq. 1
+    without the tension; V0 = 1).
+
+    Parameters
+    ----------
+    tess : Tessellation
+        Cells in units of the mean cell volume^(1/3).
+    s0 : float
+        Preferred shape index.
+    kv : float, optional
+        Volume stiffness.
+
+    Returns
+    -------
+    (N,) float ndarray
+        Energy of each cell (the model's dimensionless energy units).
+    """
+    v, s = tess.volumes, tess.areas
+    return kv * (v - 1.0) ** 2 + (s - s0) ** 2
+
+
+def energy_of(tess: Tessellation, types: np.ndarray, *, s0: float, sigma: float = 0.0, kv: float = 1.0,
+              tensed=None):
     """Energy of a tessellation and the weights that turn geometry gradients into its gradient.
 
-    ``e = sum_i [kv (v_i - 1)^2 + (s_i - s0)^2] + sigma * sum_{heterotypic facets} a_ij``
-    (paper eq. 1; sigma once per heterotypic facet, no factor 1/2).
+    ``e = sum_i [kv (v_i - 1)^2 + (s_i - s0)^2] + sigma * sum_{tensed facets} a_ij``
+    (paper eq. 1; sigma once per tensed facet, no factor 1/2).
+
+    Parameters
+    ----------
+    tess : Tessellation
+    types : (N,) int ndarray
+        Cell types 0 / 1.
+    s0, sigma, kv : float
+        Preferred shape index, interfacial tension (energy per l0^2), volume stiffness.
+    tensed : callable, optional
+        ``tensed(tess) -> (F,) bool``: the facets that carry sigma. Default: the heterotypic
+        ones (:func:`heterotypic`), the model's; a toy model puts the tension on a chosen strip
+        of facets instead.
 
     Returns
     -------
@@ -42,8 +77,10 @@ def energy_of(tess: Tessellation, types: np.ndarray, *, s0: float, sigma: float 
         ``de/dv_i``, ``de/ds_i`` and ``de/da_f``, for :meth:`Tessellation.gradient`.
     """
     v, s = tess.volumes, tess.areas
-    het = heterotypic(tess, types)
-    energy = float(np.sum(kv * (v - 1.0) ** 2 + (s - s0) ** 2) + sigma * tess.facet_areas[het].sum())
+    het = heterotypic(tess, types) if tensed is None else np.asarray(tensed(tess), bool)
+    if het.shape != tess.facet_areas.shape:
+        raise ValueError(f"tensed must give one bool per facet, shape {tess.facet_areas.shape}; got {het.shape}")
+    energy = float(np.sum(cell_energies(tess, s0=s0, kv=kv)) + sigma * tess.facet_areas[het].sum())
     return energy, (2.0 * kv * (v - 1.0), 2.0 * (s - s0), sigma * het.astype(float))
 
 

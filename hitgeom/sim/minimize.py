@@ -68,6 +68,9 @@ class VoronoiObjective:
     kinetic : bool, optional
         Keep the triangulation between evaluations and repair it
         (:class:`~hitgeom.geometry.kinetic.KineticTriangulation`); False builds it afresh each time.
+    tensed : callable, optional
+        ``tensed(tess) -> (F,) bool``, the facets that carry sigma (see
+        :func:`hitgeom.sim.energy_of`); default the heterotypic ones.
     progress_bar : tqdm progress bar, optional
         Advanced once per evaluation.
 
@@ -86,9 +89,9 @@ class VoronoiObjective:
     """
 
     def __init__(self, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1.0, kinetic: bool = True,
-                 progress_bar=None):
+                 tensed=None, progress_bar=None):
         self.types, self.box, self.bar = types, box, progress_bar
-        self.s0, self.sigma, self.kv = s0, sigma, kv
+        self.s0, self.sigma, self.kv, self.tensed = s0, sigma, kv, tensed
         self.engine = None
         if kinetic:
             from ..geometry.kinetic import KineticTriangulation
@@ -109,7 +112,7 @@ class VoronoiObjective:
                 raise
         else:
             tess = tessellate(p, self.box)
-        e, w = energy_of(tess, self.types, s0=self.s0, sigma=self.sigma, kv=self.kv)
+        e, w = energy_of(tess, self.types, s0=self.s0, sigma=self.sigma, kv=self.kv, tensed=self.tensed)
         f = -tess.gradient(*w)
         self.last = (e, p, f)
         if self.best is None or e <= self.best[0]:

@@ -61,3 +61,37 @@ def test_bad_types(types, match):
     points, box = data.bcc(2)
     with pytest.raises(ValueError, match=match):
         energy_and_forces(points, types, box, s0=5.4)
+
+
+def test_tension_on_chosen_facets_and_its_forces():
+    """``tensed=`` puts sigma on the facets it picks (here those of cell 0), the default being the
+    heterotypic ones; the per-cell energies sum to the untensed energy; forces are minus the
+    gradient of that energy."""
+    from hitgeom.geometry import tessellate
+    from hitgeom.sim import VoronoiObjective, cell_energies, energy_of, heterotypic
+
+    points, box = data.random_points(40, seed=5)
+    types = np.arange(40) % 2
+
+    def of_cell0(t):
+        return (t.facet_pairs == 0).any(axis=1)
+
+    t = tessellate(points, box)
+    e0, _ = energy_of(t, types, s0=5.5, kv=1.2)
+    e1, w = energy_of(t, types, s0=5.5, sigma=1.5, kv=1.2, tensed=of_cell0)
+    assert e0 == pytest.approx(cell_energies(t, s0=5.5, kv=1.2).sum(), rel=1e-12)
+    assert e1 - e0 == pytest.approx(1.5 * t.areas[0], rel=1e-12)
+    assert energy_of(t, types, s0=5.5, sigma=1.5, tensed=lambda tt: heterotypic(tt, types))[0] == \
+        energy_of(t, types, s0=5.5, sigma=1.5)[0]
+    np.testing.assert_array_equal(w[2] > 0, of_cell0(t))
+    obj = VoronoiObjective(types, box, s0=5.5, sigma=1.5, kv=1.2, kinetic=False, tensed=of_cell0)
+    _, f = obj(points)
+    h = 1e-6
+    for k, dim in [(0, 0), (0, 2), (int(t.facet_pairs[of_cell0(t)][0].max()), 1), (7, 1)]:
+        p, m = points.copy(), points.copy()
+        p[k, dim] += h
+        m[k, dim] -= h
+        fd = -(obj(p)[0] - obj(m)[0]) / (2 * h)
+        assert f[k, dim] == pytest.approx(fd, abs=1e-6 * np.abs(f).max())
+    with pytest.raises(ValueError, match="one bool per facet"):
+        energy_of(t, types, s0=5.5, sigma=1.0, tensed=lambda tt: np.ones(3, bool))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import Voronoi
 
-from hitgeom.sim.toy.nine_cell import nine_cell_energy, paper_expansion, voronoi_cells_in_box
+from hitgeom.paper.toy.nine_cell import nine_cell_energy, paper_expansion, voronoi_cells_in_box
 
 
 def _qhull(eps, gamma0, kA=1.0):

@@ -250,7 +250,7 @@ def hcp_ground_state_registry(sigmas=None, s0s=(5.4, 5.5, 5.6, 5.7), *, registry
     -------
     DataFrame
         Per (s0, sigma): ``registry`` of the global minimum on the grid, ``energy``, ``kind``,
-        and the branches (as :func:`hitgeom.sim.toy.bcc.ground_state_registry`).
+        and the branches (as :func:`hitgeom.paper.toy.bcc.ground_state_registry`).
         ``attrs``: ``scans``, ``minima``, ``seconds``.
     """
     t0 = time.perf_counter()

@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hitgeom.sim.toy import bcc
-from hitgeom.sim.toy._registry_scan import classify_minima
+from hitgeom.paper.toy import bcc
+from hitgeom.paper.toy._registry_scan import classify_minima
 
 
 @pytest.fixture(scope="module")

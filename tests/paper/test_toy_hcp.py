@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hitgeom.sim.toy import hcp
+from hitgeom.paper.toy import hcp
 
 
 def test_setup_unit_volume_layers_and_buffer():

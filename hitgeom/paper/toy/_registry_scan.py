@@ -1,10 +1,10 @@
 """Shared machinery of the registry toy models (:mod:`.bcc`, :mod:`.hcp`).
 
-- :func:`strip_energy` — the Voronoi shape + volume energy of every cell plus a tension
+- :func:`strip_energy` — the model's energy (:func:`hitgeom.sim.energy_of`) with the tension
   ``sigma`` on the facets between two given groups of cells only (the "shared interfacial
-  strip"), with its analytic gradient.
-- :func:`relax_constrained` — L-BFGS minimisation of that energy over a subset of coordinates
-  (the rest held fixed).
+  strip"), its terms and its gradient.
+- :func:`relax_constrained` — scipy's L-BFGS-B on that energy
+  (:class:`hitgeom.sim.VoronoiObjective`) over a subset of coordinates, the rest held fixed.
 - :func:`partner_registry` — R = 1 - d / l0 of each cell of one group with its partner (the cell
   of the other group with which it shares the largest facet).
 - :func:`classify_minima` — local minima of sampled curves E(x), parabolic or cusp.
@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ...geometry import GeometryError, tessellate, wrap
+from ...sim import VoronoiObjective, cell_energies, energy_of
 
 
 # ---------------------------------------------------------------------------------- energy
@@ -55,6 +56,12 @@ def strip_mask(tess, a_mask: np.ndarray, b_mask: np.ndarray) -> np.ndarray:
     return (a_mask[p[:, 0]] & b_mask[p[:, 1]]) | (b_mask[p[:, 0]] & a_mask[p[:, 1]])
 
 
+def strip_rule(a_mask: np.ndarray, b_mask: np.ndarray):
+    """The strip between groups a and b as the ``tensed`` rule of :func:`hitgeom.sim.energy_of`
+    (``tess -> (F,) bool``)."""
+    return lambda tess: strip_mask(tess, a_mask, b_mask)
+
+
 def strip_energy(points, box, a_mask, b_mask, *, s0: float, sigma: float, kv: float = 1.0,
                  gradient: bool = False, group=None) -> StripEnergy:
     """Shape + volume energy of all cells plus ``sigma`` times the area shared by groups a and b.
@@ -62,29 +69,29 @@ def strip_energy(points, box, a_mask, b_mask, *, s0: float, sigma: float, kv: fl
     Parameters
     ----------
     points : (N, 3) array_like
+        Cell centres, units of the mean cell volume^(1/3) (l0).
     box : (3,) array_like
+        Periodic box sides (l0).
     a_mask, b_mask : (N,) bool arrays
         The two groups whose shared facets carry the tension (disjoint).
     s0, sigma, kv : float
-        Preferred shape index, strip tension, volume stiffness (paper eq. 1 with V0 = 1).
+        Preferred shape index, strip tension (energy per l0^2), volume stiffness (paper eq. 1
+        with V0 = 1).
     gradient : bool
         Also compute d energy / d points.
     group : (N,) bool array, optional
         Cells whose own shape energy is reported as ``group_shape_energy`` (default a_mask).
     """
     tess = tessellate(points, box, gradients=gradient)
-    v, s = tess.volumes, tess.areas
-    per_cell = kv * (v - 1.0) ** 2 + (s - s0) ** 2
     strip = strip_mask(tess, a_mask, b_mask)
+    # the types do not enter: the tension sits on the strip only
+    energy, w = energy_of(tess, np.zeros(len(a_mask), np.int64), s0=s0, sigma=sigma, kv=kv,
+                          tensed=lambda _: strip)
+    per_cell = cell_energies(tess, s0=s0, kv=kv)
     area = float(tess.facet_areas[strip].sum())
-    shape = float(per_cell.sum())
-    g = None
-    if gradient:
-        g = tess.gradient(2.0 * kv * (v - 1.0), 2.0 * (s - s0), sigma * strip.astype(float))
-    return StripEnergy(energy=shape + sigma * area, shape_energy=shape,
+    return StripEnergy(energy=energy, shape_energy=float(per_cell.sum()),
                        group_shape_energy=float(per_cell[a_mask if group is None else group].sum()),
-                       shared_area=area,
-                       gradient=g, tess=tess)
+                       shared_area=area, gradient=tess.gradient(*w) if gradient else None, tess=tess)
 
 
 @dataclass(frozen=True)
@@ -99,72 +106,96 @@ class RelaxResult:
     message: str
 
 
+def _mean_remover(free: np.ndarray, axes):
+    """The projection that removes, along each of ``axes``, the mean of the free coordinates
+    of an (N, 3) array (in place); the identity when ``axes`` is empty."""
+    cols = [(k, free[:, k]) for k in axes if free[:, k].any()]
+
+    def project(d):
+        for k, sel in cols:
+            d[sel, k] -= d[sel, k].mean()
+        return d
+
+    return project
+
+
 def relax_constrained(points, box, free, a_mask, b_mask, *, s0: float, sigma: float,
-                      kv: float = 1.0, ftol: float = 1e-6, max_eval: int = 3000) -> RelaxResult:
-    """Minimise :func:`strip_energy` over the free coordinates only (L-BFGS-B).
+                      kv: float = 1.0, ftol: float = 1e-6, max_eval: int = 3000,
+                      hold_mean=()) -> RelaxResult:
+    """Minimise :func:`strip_energy` over the free coordinates only (scipy's L-BFGS-B on
+    :class:`hitgeom.sim.VoronoiObjective` with the tension on the strip).
 
     Parameters
     ----------
     points : (N, 3) array_like
-        Start; fixed coordinates keep these values.
+        Start (l0); fixed coordinates keep these values.
     box : (3,) array_like
     free : (N, 3) bool array
         Which coordinates move.
     a_mask, b_mask : (N,) bool arrays
         Groups whose shared facets carry ``sigma`` (see :func:`strip_energy`).
     ftol : float
-        Stop when the largest free force component is at most this.
+        Stop when the largest free force component is at most this (energy per l0).
     max_eval : int
         Cap on energy-and-gradient evaluations (each one tessellation).
+    hold_mean : sequence of int, optional
+        Axes (0 = x, 1 = y, 2 = z) along which the mean displacement of the free coordinates
+        is held at zero: the free cells relax, but may not translate together (which would
+        undo an imposed offset of the held ones). The minimisation runs on the displacement
+        projected onto that subspace, whose gradient is the projected gradient.
 
     Returns
     -------
     RelaxResult
-        The lowest-energy state seen. A configuration the geometry refuses stops the
-        minimisation there (never raises).
+        The lowest-energy state seen; ``max_force`` is that of the (projected) free
+        coordinates. A configuration the geometry refuses stops the minimisation there (never
+        raises).
     """
     from scipy.optimize import minimize as sp_minimize
 
     p0 = np.array(points, float)
-    box = np.asarray(box, float)
     free = np.asarray(free, bool)
     if not free.any():
         return RelaxResult(p0, 0.0, True, 0, "nothing to relax")
-    best = {"e": np.inf, "x": p0[free].copy(), "f": np.inf, "n": 0}
+    project = _mean_remover(free, hold_mean)
+    objective = VoronoiObjective(np.zeros(len(p0), np.int64), np.asarray(box, float), s0=s0, sigma=sigma,
+                                 kv=kv, kinetic=False, tensed=strip_rule(a_mask, b_mask))
+    best = {"e": np.inf, "f": np.inf}
 
     def fun(x):
-        best["n"] += 1
         p = p0.copy()
         p[free] = x
-        r = strip_energy(p, box, a_mask, b_mask, s0=s0, sigma=sigma, kv=kv, gradient=True)
-        g = r.gradient[free]
-        if r.energy <= best["e"]:
-            best.update(e=r.energy, x=x.copy(), f=float(np.abs(g).max()))
-        return r.energy, g
+        if hold_mean:
+            p = p0 + project(p - p0)
+        e, f = objective(p)
+        g = (project(-f) if hold_mean else -f)[free]
+        if e <= best["e"]:
+            best.update(e=e, f=float(np.abs(g).max()))
+        return e, g
 
-    x0 = p0[free]
     try:
-        res = sp_minimize(fun, x0, jac=True, method="L-BFGS-B",
+        res = sp_minimize(fun, p0[free], jac=True, method="L-BFGS-B",
                           options={"gtol": ftol, "ftol": 0.0, "maxfun": max_eval,
                                    "maxiter": max_eval, "maxcor": 30})
         message = str(res.message)
     except GeometryError as exc:
         message = f"stopped: {exc}"
-    p = p0.copy()
-    p[free] = best["x"]
-    return RelaxResult(points=wrap(p, box), max_force=best["f"], converged=best["f"] <= ftol,
-                       n_evaluations=best["n"], message=message)
+    if objective.best is None:  # not even the start could be tessellated
+        return RelaxResult(wrap(p0, box), np.inf, False, objective.n_evaluations, message)
+    return RelaxResult(points=objective.best[1], max_force=best["f"], converged=best["f"] <= ftol,
+                       n_evaluations=objective.n_evaluations, message=message)
 
 
 def relax_variant(points, box, free, a_mask, b_mask, relax, *, s0: float, sigma: float, kv: float,
-                  ftol: float, max_eval: int):
+                  ftol: float, max_eval: int, hold_mean=()):
     """The toy models' relaxation variants at one imposed offset: ``relax`` False (rigid: the
     points as given), "shape" (free coordinates relaxed at zero tension) or "full" (with the
-    tension). Returns (points, dict of max_force, converged, n_evaluations)."""
+    tension); ``hold_mean`` as in :func:`relax_constrained`. Returns (points, dict of
+    max_force, converged, n_evaluations)."""
     if not relax:
         return points, {"max_force": np.nan, "converged": True, "n_evaluations": 0}
     res = relax_constrained(points, box, free, a_mask, b_mask, s0=s0, sigma=sigma if relax == "full" else 0.0,
-                            kv=kv, ftol=ftol, max_eval=max_eval)
+                            kv=kv, ftol=ftol, max_eval=max_eval, hold_mean=hold_mean)
     return res.points, {"max_force": res.max_force, "converged": res.converged, "n_evaluations": res.n_evaluations}
 
 
@@ -340,6 +371,49 @@ def ground_states(minima: pd.DataFrame, *, x: str = "registry", energy: str = "e
         rows.append(row)
     return pd.DataFrame(rows, columns=[by, "registry", "energy", "kind", "registry_parabolic",
                                        "energy_parabolic", "registry_cusp", "energy_cusp"])
+
+
+def one_sided_slopes(scan: pd.DataFrame, steps, *, ends=(0.0, 1.0), columns=("shared_area", "shape_energy"),
+                     at: str = "slide") -> pd.DataFrame:
+    """One-sided finite-difference slopes of a scan at its symmetry points.
+
+    At each end m (approached from inside [0, 1]: from above at 0, from below at 1) and step h,
+    the slope of column X is ``[X(m -+ h) - X(m)] / h``, rising away from m positive. E(R) is
+    even about the ends, so a slope that stays finite as h -> 0 is a kink (a cusp where it
+    rises), one that goes to 0 like h a smooth extremum, one that grows like 1/h a jump.
+
+    Parameters
+    ----------
+    scan : DataFrame
+        Rows at ``at`` = m and m -+ h for every end and step (one row per value: a
+        sigma-independent scan, or one sigma of it).
+    steps : sequence of float
+        The steps h, in units of R.
+    ends : sequence of float
+        The symmetry points (0 approached from above, anything else from below).
+    columns : sequence of str
+        The columns to differentiate.
+
+    Returns
+    -------
+    DataFrame
+        One row per (end, h): ``end``, ``h`` and, per column X, ``X_slope`` (dX/dR, per unit R;
+        the slope of ``shared_area`` is named ``area_slope``, of ``shape_energy``
+        ``shape_slope``).
+    """
+    names = {"shared_area": "area_slope", "shape_energy": "shape_slope"}
+    g = scan.drop_duplicates(at).set_index(at)
+    keys = np.round(g.index.to_numpy(float), 10)
+    rows = []
+    for end in ends:
+        sign = 1.0 if end == 0.0 else -1.0
+        for h in steps:
+            a = g.iloc[int(np.flatnonzero(keys == round(end, 10))[0])]
+            b = g.iloc[int(np.flatnonzero(keys == round(end + sign * h, 10))[0])]
+            row = {"end": end, "h": h}
+            row.update({names.get(c, f"{c}_slope"): (b[c] - a[c]) / h for c in columns})
+            rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def first_jump(gs: pd.DataFrame, *, by: str = "sigma", x: str = "registry", jump: float = 0.25):

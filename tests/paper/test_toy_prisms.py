@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hitgeom.sim.toy import prism_perturbation
+from hitgeom.paper.toy import prism_perturbation
 
 
 def test_perpendicular_push_opens_six_facets_linear_in_epsilon():

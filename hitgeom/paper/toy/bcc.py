@@ -88,24 +88,29 @@ HEXAGON_AREA = 1.5 * np.sqrt(3.0) * EDGE ** 2
 SQUARE_AREA = EDGE ** 2
 
 
-def bcc_string_setup(n=(2, 2, 3)):
-    """The BCC bilayer with its sliding string and the string below.
+def bcc_bilayer(n=(2, 2, 3)):
+    """The periodic BCC bilayer of the BCC toys, (001) layers stacked along z, x along [110].
 
     Parameters
     ----------
     n : tuple of int
-        Repetitions (nx, ny, nz) of the (a sqrt2, a sqrt2, a) cell; the string has nx cells.
+        Repetitions (nx, ny, nz) of the (a sqrt2, a sqrt2, a) cell of 4 cells: N = 4 nx ny nz
+        cells in 2 nz (001) layers of 2 nx ny cells, a/2 apart; ny >= 2 and nz >= 3.
 
     Returns
     -------
-    dict
-        ``points`` (N, 3), ``box`` (3,), ``types`` (N,) (1 above the interface plane z = a/4 up
-        to the periodic image plane, 0 below), ``string`` and ``below`` (index arrays, sorted by
-        x), ``l0`` (the registry length a / sqrt2), ``axis`` (the unit slide direction, x).
+    points : (N, 3) ndarray
+        Cell centres, units of the mean cell volume^(1/3) (l0 of the model); layer k at
+        z = k a / 2, k = 0 ... 2 nz - 1.
+    box : (3,) ndarray
+        (nx a sqrt2, ny a sqrt2, nz a), volume N.
+    types : (N,) int64 ndarray
+        1 for the layers z = a/2 ... up to half the box (the upper half), 0 below: the
+        interface planes are z = a/4 and its periodic partner half a box above.
     """
     nx, ny, nz = (int(v) for v in np.broadcast_to(np.asarray(n), (3,)))
     if min(nx, ny, nz) < 1 or ny < 2 or nz < 3:
-        raise ValueError(f"n must be positive with ny >= 2 and nz >= 3 (the string must not "
+        raise ValueError(f"n must be positive with ny >= 2 and nz >= 3 (a sliding row must not "
                          f"touch its own images, nor the lower type across the box); got {n}")
     a = A_CUBIC
     cell = np.array([a * np.sqrt(2.0), a * np.sqrt(2.0), a])
@@ -118,6 +123,26 @@ def bcc_string_setup(n=(2, 2, 3)):
     # interface between layers z = 0 (type 0) and z = a/2 (type 1); the upper half of the box
     # is type 1, so the types split by z into a bilayer (a second interface at the box edge)
     types = ((z > 0.25 * a) & (z < 0.5 * box[2] + 0.25 * a)).astype(np.int64)
+    return pts, box, types
+
+
+def bcc_string_setup(n=(2, 2, 3)):
+    """The BCC bilayer with its sliding string and the string below.
+
+    Parameters
+    ----------
+    n : tuple of int
+        Repetitions (nx, ny, nz) of the (a sqrt2, a sqrt2, a) cell; the string has nx cells.
+
+    Returns
+    -------
+    dict
+        ``points`` (N, 3), ``box`` (3,), ``types`` (N,) (of :func:`bcc_bilayer`), ``string``
+        and ``below`` (index arrays, sorted by x), ``l0`` (the registry length a / sqrt2),
+        ``axis`` (the unit slide direction, x).
+    """
+    pts, box, types = bcc_bilayer(n)
+    z, a = pts[:, 2], A_CUBIC
     tol = 1e-9
     string = np.flatnonzero((np.abs(z - 0.5 * a) < tol) & (np.abs(pts[:, 1]) < tol))
     below = np.flatnonzero((np.abs(z) < tol) & (np.abs(pts[:, 1]) < tol))
@@ -251,7 +276,7 @@ def classify_minima(scan: pd.DataFrame, **kwargs) -> pd.DataFrame:
 
     The scan's ends R = 0 and R = 1 are symmetry points (E is even about both), so minima there
     are analysed on the reflected curve. Slopes are dE/dR and stiffness d2E/dR2 (divide by l0
-    or l0^2 for per-length values). See :func:`hitgeom.sim.toy._registry_scan.classify_minima`
+    or l0^2 for per-length values). See :func:`hitgeom.paper.toy._registry_scan.classify_minima`
     for the criterion and the columns; ``kwargs`` go there (e.g. ``n_fit``, ``cusp_ratio``).
     """
     kwargs.setdefault("mirror", (0.0, 1.0))
