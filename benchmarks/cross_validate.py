@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hitgeom.calibrate.runner import stored_states
+
 
 def main(argv=None):
     import pandas as pd
@@ -40,7 +42,7 @@ def main(argv=None):
                              runs=full.runs[full.runs.sigma != held],
                              aggregate=full.aggregate[full.aggregate.sigma != held], meta=dict(full.meta, campaign=None))
         for run in full.runs[full.runs.sigma == held].itertuples():
-            states = sorted((root / "work" / run.run_id).glob("snapshot_*.npz"))[-args.snapshots:]
+            states = stored_states(root / "work" / run.run_id)[-args.snapshots:]
             for st in states:
                 with np.load(st) as d:
                     tissue = measure.Tissue.from_tessellation(tessellate(d["positions"], d["box"]), d["types"].astype(int))

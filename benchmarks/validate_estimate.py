@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hitgeom.calibrate.runner import stored_states
+
 
 def _estimate_exact(state, table):
     from hitgeom import measure
@@ -127,7 +129,7 @@ def main(argv=None):
     rows = []
     for res_file in sorted((root / "runs").glob("*.json")):
         run = json.loads(res_file.read_text())
-        states = sorted((root / "work" / run["run_id"]).glob("snapshot_*.npz"))
+        states = stored_states(root / "work" / run["run_id"])
         truth = {"run_id": run["run_id"], "sigma_true": run["sigma"], "s0_true": run["s0"]}
         for k, st in enumerate(states):
             rows.append(_row(_estimate_exact(st, table), path="exact", snapshot=k, **truth))

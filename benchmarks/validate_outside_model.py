@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hitgeom.calibrate.runner import stored_states
+
 #: heterotypic excess contact energies, in units of the homotypic J
 DELTAS_J = (0.0, 0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
 #: the CPM's parameters (temperature units); see hitgeom.data.potts.potts_description
@@ -160,7 +162,7 @@ def model_runs(root: Path, *, snapshots: int = 2) -> pd.DataFrame:
     rows = []
     for f in sorted((root / "runs").glob("*.json")):
         run = json.loads(f.read_text())
-        for state in sorted((root / "work" / run["run_id"]).glob("snapshot_*.npz"))[-snapshots:]:
+        for state in stored_states(root / "work" / run["run_id"])[-snapshots:]:
             with np.load(state) as d:
                 tissue = measure.Tissue.from_tessellation(tessellate(d["positions"], d["box"]), d["types"].astype(int))
             summ = measure.summary(tissue, n_boot=200)

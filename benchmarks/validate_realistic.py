@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hitgeom.calibrate.runner import stored_states
+
 #: the stack's cell length in micrometres (a typical epithelial cell)
 L0_UM = 7.3
 PATHS = ("exact", "periodic", "crop", "coarse", "noise", "split", "merged")
@@ -165,7 +167,7 @@ def main(argv=None):
         raise SystemExit(f"{root} holds no finished runs: run `hitgeom calibrate sim/validation.toml -o {root}`")
     for path in args.paths:
         for run in runs:
-            states = sorted((root / "work" / run["run_id"]).glob("snapshot_*.npz"))[-args.snapshots:]
+            states = stored_states(root / "work" / run["run_id"])[-args.snapshots:]
             for st in states:
                 k = int(st.stem.split("_")[1])
                 if (run["run_id"], k, path) in have:

@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hitgeom.calibrate.runner import stored_states
 from hitgeom.measure.labels import SMOOTHING
 
 SIGNATURES = ("s_boundary", "s_bulk", "nematic_order", "elongation", "registry", "delta_z",
@@ -301,7 +302,7 @@ def controls(table_dir, s0, sigma, *, voxels, z_factor, smoothing):
         return float(a[0][3:]), float(a[1][6:])
 
     run = min(runs, key=lambda p: (abs(grid(p)[0] - s0), abs(np.log((grid(p)[1] + 0.01) / (sigma + 0.01)))))
-    snap = sorted(run.glob("snapshot_*.npz"))[-1]
+    snap = stored_states(run)[-1]
     pts, types, box = load_state(snap)
     cases = {"normal z": (pts, types, box, np.array([0.0, 0.0, 0.25]) * box),
              "normal x": (pts[:, [2, 1, 0]], types, box[[2, 1, 0]], np.array([0.25, 0.0, 0.0]) * box[[2, 1, 0]]),

@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from .._atomic import write_text_atomic
-from .runner import SIGNATURES
+from .runner import SIGNATURES, stored_states
 from .table import CalibrationTable, aggregate
 
 #: version of the label-path measurement: bump when what it measures changes, so caches of
@@ -205,7 +205,7 @@ def measure_rasterised(positions, types, box, resolution: Resolution, orientatio
 
 
 def _snapshot_files(table_dir: Path, run_id: str) -> list[Path]:
-    return sorted((table_dir / "work" / run_id).glob("snapshot_*.npz"), key=lambda p: int(p.stem.split("_")[1]))
+    return stored_states(table_dir / "work" / run_id)
 
 
 def _measure_run(table_dir: str, run_id: str, resolution: Resolution, out: str) -> str:

@@ -51,8 +51,14 @@ def measure_state(positions, types, box) -> dict:
 
 
 def state_name(k: int) -> str:
-    """File name of a run's stored state of snapshot ``k`` (zero-padded: names sort in time)."""
-    return f"snapshot_{k:03d}.npz"
+    """File name of a run's stored state of snapshot ``k``."""
+    return f"snapshot_{k}.npz"
+
+
+def stored_states(work_dir) -> list[Path]:
+    """The stored states of a run (``work/RUN_ID/snapshot_K.npz``) in time order (by K, not by
+    name: ``snapshot_10`` comes after ``snapshot_9``)."""
+    return sorted(Path(work_dir).glob("snapshot_*.npz"), key=lambda p: int(p.stem.split("_")[1]))
 
 
 def _keep_states(work: Path, window: list[dict], keep: int | None) -> None:
@@ -82,9 +88,10 @@ def run_calibration(spec: RunSpec, outdir, *, keep_work: bool = False, single_th
         The table directory.
     keep_work : bool
         Keep the simulation directory (log, final checkpoint) after the run; by default only
-        the measured states are kept, as ``work/RUN_ID/snapshot_KKK.npz`` (positions, types,
+        the measured states are kept, as ``work/RUN_ID/snapshot_K.npz`` (positions, types,
         box, step: what :mod:`hitgeom.estimate` validation and ``hitgeom rasterize`` read;
-        ``keep_states`` of them over the final window).
+        ``keep_states`` of them over the final window; :func:`stored_states` lists them in
+        time order).
     single_thread : bool
         Limit numba to one thread (one run per core is how a sweep uses a machine).
     """

@@ -68,6 +68,8 @@ def snapshot_files(table_dir=None, *, s0=None, sigma=None) -> pd.DataFrame:
         If the table keeps no snapshots (the shipped table carries them, 17 kB per state;
         ``hitgeom calibrate ... -o DIR`` writes them for a table of one's own).
     """
+    from ..calibrate.runner import stored_states
+
     path, table = _table(table_dir)
     runs = table.runs
     if s0 is not None:
@@ -76,7 +78,7 @@ def snapshot_files(table_dir=None, *, s0=None, sigma=None) -> pd.DataFrame:
         runs = runs[np.isin(runs["sigma"].round(6), np.round(np.atleast_1d(sigma), 6))]
     rows = []
     for r in runs.itertuples():
-        for f in sorted((path / "work" / r.run_id).glob("snapshot_*.npz")):
+        for f in stored_states(path / "work" / r.run_id):
             rows.append({"run_id": r.run_id, "s0": float(r.s0), "sigma": float(r.sigma),
                          "replicate": int(r.replicate), "snapshot": int(f.stem.split("_")[1]), "path": str(f)})
     if not rows:
