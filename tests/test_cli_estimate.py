@@ -29,7 +29,7 @@ kinetic = true
 def table(tmp_path_factory):
     d = tmp_path_factory.mktemp("cal")
     (d / "c.toml").write_text(CAMPAIGN)
-    assert main(["calibrate", str(d / "c.toml"), "-o", str(d / "table"), "--workers", "2", "--no-progress"]) == 0
+    assert main(["calibrate", str(d / "c.toml"), "-o", str(d / "table"), "--workers", "1", "--no-progress"]) == 0
     return d / "table"
 
 

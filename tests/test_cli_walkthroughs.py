@@ -164,9 +164,9 @@ def test_every_walkthrough_has_a_check():
     assert sorted(s.name for s in SCRIPTS) == sorted(CHECKS)
 
 
-#: walkthroughs over 20 s whose commands the quick subset checks elsewhere (test_sweep.py,
-#: test_cli_paper.py): run in the full suite only
-SLOW = {"06_calibrate.sh", "07_paper.sh"}
+#: walkthroughs over 10 s whose commands the quick subset checks elsewhere (test_sweep.py,
+#: test_cli_paper.py, test_cli_estimate.py, test_cli_sim.py): run in the full suite only
+SLOW = {"03_simulate.sh", "05_estimate.sh", "06_calibrate.sh", "07_paper.sh"}
 
 
 @pytest.mark.parametrize("script", [pytest.param(s, marks=pytest.mark.slow) if s.name in SLOW else s

@@ -137,6 +137,7 @@ def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min, grown=
     plt = _agg()
     t0 = time.perf_counter()
     wall = None if budget_min is None else 60.0 * budget_min
+    workers = 1 if quick else None  # a quick run is not worth a cluster
     kw = ({"sigma": (0.16, 0.32), "n_states": 1, "max_iter": 30, "n_cells": 2, "epsilons": EPSILONS[::4]}
           if quick else {})
     if max_iter is not None:
@@ -145,14 +146,15 @@ def _restoring_sweep(outdir: Path, *, quick, table, progress, budget_min, grown=
         grow = {"sigma": kw.pop("sigma", None), "n_states": kw.pop("n_states", None),
                 "n": n if n is not None else (64 if quick else 216),
                 "steps": steps if steps is not None else (200 if quick else 20_000), "spacing": spacing}
-        kw["states"] = grown_states(outdir, s0=5.5, max_wall_s=wall, progress=progress,
+        kw["states"] = grown_states(outdir, s0=5.5, max_wall_s=wall, progress=progress, n_workers=workers,
                                     **{k: v for k, v in grow.items() if v is not None})
         if wall is not None:
             wall = max(0.0, wall - (time.perf_counter() - t0))
         if not len(kw["states"]):
             raise ValueError(f"no grown state finished within --budget-min {budget_min}: rerun with the same OUT "
                              "to continue growing")
-    res = restoring_sweep(outdir, s0=5.5, table_dir=table, progress=progress, max_wall_s=wall, **kw)
+    res = restoring_sweep(outdir, s0=5.5, table_dir=table, progress=progress, max_wall_s=wall, n_workers=workers,
+                          **kw)
     sc, fr = res["scaling"], res["forces"]
     sigmas = sorted(sc["sigma"].unique())
     cmap = plt.get_cmap("Blues")
@@ -209,7 +211,7 @@ def sorting(outdir: Path, *, quick=False, config=None, budget_min=None, progress
     if quick:
         cfg.update(sigma=(0.01, 1.0), n=64, steps=400, log_every=50, chunk=200)
     t = sorting_campaign(outdir / "runs", max_wall_s=None if budget_min is None else 60.0 * budget_min,
-                         progress=progress, **cfg)
+                         progress=progress, n_workers=1 if quick else None, **cfg)
     rows = []
     for sigma, g in t.groupby("sigma"):
         g = g.sort_values("step")

@@ -45,8 +45,8 @@ def test_a_short_sorting_run_starts_mixed(tmp_path):
     assert {"t_over_tau", "tau_s", "sigma"} <= set(log.columns) and len(log) == 5
 
 
-def test_sorting_campaign_advances_in_turns_and_resumes_bit_for_bit(tmp_path):
-    kw = {"sigma": (0.1, 1.0), "n": 64, "steps": 200, "log_every": 50, "chunk": 100}
+def test_sorting_campaign_advances_in_chunks_and_resumes_bit_for_bit(tmp_path):
+    kw = {"sigma": (0.1, 1.0), "n": 64, "steps": 200, "log_every": 50, "chunk": 100, "n_workers": 1}
     with pytest.raises(FileNotFoundError):
         sorting_campaign(tmp_path / "c", max_wall_s=0.0, **kw)  # no budget: nothing run
     t = sorting_campaign(tmp_path / "c", **kw)

@@ -87,7 +87,7 @@ def test_sweep_states_take_the_nearest_grid_sigma():
 
 
 def test_restoring_sweep_writes_each_state_and_resumes(tmp_path):
-    kw = {"sigma": (0.3,), "n_states": 2, "max_iter": 3, "n_cells": 2, "epsilons": EPS[::2]}
+    kw = {"sigma": (0.3,), "n_states": 2, "max_iter": 3, "n_cells": 2, "epsilons": EPS[::2], "n_workers": 1}
     with pytest.raises(FileNotFoundError):
         restoring_sweep(tmp_path, max_wall_s=0.0, **kw)  # no budget: nothing done yet
     res = restoring_sweep(tmp_path, **{**kw, "n_states": 1})
@@ -118,7 +118,7 @@ def test_scaling_exponents_of_synthetic_cusps_and_springs():
 
 
 def test_grown_states_resume_and_feed_the_sweep(tmp_path):
-    kw = {"sigma": (0.2,), "n": 64, "steps": 200, "seed": 3}
+    kw = {"sigma": (0.2,), "n": 64, "steps": 200, "seed": 3, "n_workers": 1}
     assert grown_states(tmp_path, n_states=1, max_wall_s=0.0, **kw).empty  # no budget: nothing grown
     one = grown_states(tmp_path, n_states=1, **kw)
     first = Path(one["path"].iloc[0])
@@ -133,7 +133,7 @@ def test_grown_states_resume_and_feed_the_sweep(tmp_path):
     assert np.isfinite(st[["energy_prev", "energy_last", "dp_prev", "dp_last", "msd"]].to_numpy()).all()
     with pytest.raises(ValueError, match="other parameters"):  # other growth settings in the same OUT
         grown_states(tmp_path, n_states=1, **{**kw, "steps": 100})
-    res = restoring_sweep(tmp_path, states=st, max_iter=3, n_cells=2, epsilons=EPS[::2])
+    res = restoring_sweep(tmp_path, states=st, max_iter=3, n_cells=2, epsilons=EPS[::2], n_workers=1)
     m = res["minimisations"].set_index("state")
     assert sorted(m.index) == sorted(st["state"]) and (m["sigma"] == 0.2).all() and (m["grid_sigma"] == 0.2).all()
     for r in st.itertuples():  # each minimisation started from its grown state (3 FIRE steps move it little)
@@ -148,7 +148,7 @@ def test_grown_states_resume_and_feed_the_sweep(tmp_path):
 
 
 def test_grown_snapshots_of_one_run(tmp_path):
-    st = grown_states(tmp_path, sigma=(0.16, 0.32), n=64, n_states=2, steps=200, spacing=100)
+    st = grown_states(tmp_path, sigma=(0.16, 0.32), n=64, n_states=2, steps=200, spacing=100, n_workers=1)
     assert st.groupby("sigma")["step"].apply(list).to_dict() == {0.16: [100, 200], 0.32: [100, 200]}
     assert (st["seed"] == 0).all() and st["snapshot"].tolist() == [0, 1, 0, 1]
     assert len(list((tmp_path / "grow").iterdir())) == 2  # one run per sigma

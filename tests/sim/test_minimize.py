@@ -7,7 +7,8 @@ from hitgeom import data
 from hitgeom.sim import energy_and_forces, lattice, minimize
 
 
-@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs"])
+@pytest.mark.parametrize("method", ["fire", pytest.param("cg", marks=pytest.mark.slow),
+                                    pytest.param("lbfgs", marks=pytest.mark.slow)])
 def test_fluid_minimises_to_zero_energy(method):
     """Above the rigidity transition (s0 = 5.8) a random packing relaxes to zero energy."""
     points, box = data.random_points(64, seed=2)
@@ -38,7 +39,8 @@ def test_bcc_is_already_minimal():
     assert res.converged and res.n_evaluations == 1
 
 
-@pytest.mark.parametrize("kind,n", [("fcc", 108), ("hexagonal_prisms", 96), ("hcp", 96)])
+@pytest.mark.parametrize("kind,n", [("fcc", 108), ("hexagonal_prisms", 96),
+                                    pytest.param("hcp", 96, marks=pytest.mark.slow)])
 def test_degenerate_lattices_minimise_without_error(kind, n):
     points, box = lattice(kind, n)
     types = np.arange(n) % 2
