@@ -1,5 +1,7 @@
 """The BCC toy: a string of truncated octahedra sliding past the string below."""
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -15,11 +17,17 @@ def rigid():
 
 def test_setup_is_unit_volume_bcc_with_strings_of_nearest_neighbours():
     st = bcc.bcc_string_setup((2, 2, 3))
-    assert len(st["points"]) == 48 and np.isclose(st["box"].prod(), 48.0)
-    assert len(st["string"]) == len(st["below"]) == 2
-    assert set(st["types"][st["string"]]) == {1} and set(st["types"][st["below"]]) == {0}
-    assert st["types"].sum() == 24
-    np.testing.assert_allclose(st["l0"], 2 ** (1 / 3) / np.sqrt(2))
+    assert len(st.points) == 48 and np.isclose(st.box.prod(), 48.0)
+    assert len(st.sliders) == len(st.across) == 2
+    assert set(st.types[st.sliders]) == {1} and set(st.types[st.across]) == {0}
+    assert st.types.sum() == 24
+    np.testing.assert_allclose(st.l0, 2 ** (1 / 3) / np.sqrt(2))
+    # the string is its own face (the cells whose registry is read); it slides along x
+    assert isinstance(st, bcc.SlideSetup) and st.construction == "string" and st.n_slip == 1
+    np.testing.assert_array_equal(st.face, st.sliders)
+    np.testing.assert_array_equal(st.axis, [1.0, 0.0, 0.0])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        st.l0 = 1.0
     with pytest.raises(ValueError):
         bcc.bcc_string_setup((2, 2, 2))
 

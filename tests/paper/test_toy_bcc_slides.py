@@ -13,20 +13,23 @@ HEX, SQ = bcc.HEXAGON_AREA, bcc.SQUARE_AREA
 
 def _slid(construction, r):
     st = bcc_slides.bcc_slide_setup(construction)
-    p = st["points"].copy()
-    p[st["sliders"], 0] -= r * st["l0"]
-    return st, tessellate(p, st["box"])
+    p = st.points.copy()
+    p[st.sliders, 0] -= r * st.l0
+    return st, tessellate(p, st.box)
 
 
 def test_setup_marks_the_first_upper_layer_or_the_upper_half():
     lay = bcc_slides.bcc_slide_setup("layer")
     blk = bcc_slides.bcc_slide_setup("block")
-    assert len(lay["points"]) == 48 and len(lay["sliders"]) == 8 and lay["n_slip"] == 1
-    np.testing.assert_allclose(lay["points"][lay["sliders"], 2], 0.5 * A)
-    np.testing.assert_allclose(lay["points"][lay["across"], 2], 0.0, atol=1e-12)
-    assert set(lay["types"][lay["sliders"]]) == {1} and set(lay["types"][lay["across"]]) == {0}
-    assert len(blk["sliders"]) == 24 and (blk["types"][blk["sliders"]] == 1).all() and blk["n_slip"] == 2
-    np.testing.assert_allclose(np.unique(blk["points"][blk["across"], 2]), [0.0, 2.0 * A], atol=1e-12)
+    assert len(lay.points) == 48 and len(lay.sliders) == 8 and lay.n_slip == 1
+    np.testing.assert_allclose(lay.points[lay.sliders, 2], 0.5 * A)
+    np.testing.assert_allclose(lay.points[lay.across, 2], 0.0, atol=1e-12)
+    assert set(lay.types[lay.sliders]) == {1} and set(lay.types[lay.across]) == {0}
+    assert len(blk.sliders) == 24 and (blk.types[blk.sliders] == 1).all() and blk.n_slip == 2
+    np.testing.assert_allclose(np.unique(blk.points[blk.across, 2]), [0.0, 2.0 * A], atol=1e-12)
+    assert isinstance(lay, bcc.SlideSetup) and (lay.construction, blk.construction) == ("layer", "block")
+    np.testing.assert_array_equal(lay.face, lay.sliders)
+    np.testing.assert_array_equal(blk.face, lay.face)  # the block's first layer faces the interface
     with pytest.raises(ValueError, match="construction"):
         bcc_slides.bcc_slide_setup("string")
 
@@ -54,11 +57,11 @@ def test_at_R1_the_sliding_layer_is_square_prisms():
     """Straight above the layer below, each sliding cell is the prism a x a x a/2: volume 1,
     area 4 a^2 (s = 4 2^(2/3)), its whole bottom face a^2 shared with the cell below."""
     st, t = _slid("layer", 1.0)
-    sl = st["sliders"]
+    sl = st.sliders
     np.testing.assert_allclose(t.volumes[sl], 1.0, rtol=1e-12)
     np.testing.assert_allclose(t.areas[sl], bcc_slides.PRISM_AREA, rtol=1e-12)
     np.testing.assert_allclose(bcc_slides.PRISM_AREA, 4 * 2 ** (2 / 3), rtol=1e-15)
-    np.testing.assert_allclose(t.volumes.sum(), st["box"].prod(), rtol=1e-12)
+    np.testing.assert_allclose(t.volumes.sum(), st.box.prod(), rtol=1e-12)
     row = bcc_slides.bcc_slide_scan(0.0, [1.0]).iloc[0]
     np.testing.assert_allclose(row["shared_area"], 8 * bcc_slides.PRISM_FACE, rtol=1e-12)
     np.testing.assert_allclose(row["slider_shape_energy"], 8 * (bcc_slides.PRISM_AREA - bcc.S0) ** 2, rtol=1e-12)
@@ -107,16 +110,16 @@ def test_relaxed_slide_holds_the_sliders_and_the_mean_of_the_rest():
     assert 0.0 < rel["registry_measured"].iloc[1] < 0.3 - 0.02
     from hitgeom.paper.toy._registry_scan import relax_constrained
 
-    p = st["points"].copy()
-    p[st["sliders"], 0] -= 0.3 * st["l0"]
+    p = st.points.copy()
+    p[st.sliders, 0] -= 0.3 * st.l0
     free = np.ones_like(p, bool)
-    free[st["sliders"]] = False
-    a, b = np.zeros(48, bool), st["types"] == 0
-    a[st["sliders"]] = True
-    res = relax_constrained(p, st["box"], free, a, b, s0=bcc.S0, sigma=0.0, max_eval=400, hold_mean=(0, 1))
+    free[st.sliders] = False
+    a, b = np.zeros(48, bool), st.types == 0
+    a[st.sliders] = True
+    res = relax_constrained(p, st.box, free, a, b, s0=bcc.S0, sigma=0.0, max_eval=400, hold_mean=(0, 1))
     d = res.points - p
-    d -= st["box"] * np.round(d / st["box"])
-    np.testing.assert_allclose(d[st["sliders"]], 0.0, atol=1e-12)
+    d -= st.box * np.round(d / st.box)
+    np.testing.assert_allclose(d[st.sliders], 0.0, atol=1e-12)
     np.testing.assert_allclose(d[~a, :2].mean(axis=0), 0.0, atol=1e-12)
     assert np.abs(d[~a]).max() > 1e-3
 

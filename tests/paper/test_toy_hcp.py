@@ -8,13 +8,14 @@ from hitgeom.paper.toy import hcp
 
 def test_setup_unit_volume_layers_and_buffer():
     st = hcp.hcp_setup((3, 2), n_buffer=48, seed=1)
-    assert len(st["points"]) == 72 and np.isclose(st["box"].prod(), 72.0)
-    assert len(st["lower"]) == len(st["upper"]) == 12
-    assert (st["types"][st["lower"]] == 0).all() and (st["types"][st["upper"]] == 1).all()
-    z = st["points"][:, 2]
-    zl, zu = z[st["lower"]][0], z[st["upper"]][0]
+    assert isinstance(st, hcp.HCPSetup) and st.h == 1.0 and st.l0 == hcp.L0
+    assert len(st.points) == 72 and np.isclose(st.box.prod(), 72.0)
+    assert len(st.lower) == len(st.upper) == 12
+    assert (st.types[st.lower] == 0).all() and (st.types[st.upper] == 1).all()
+    z = st.points[:, 2]
+    zl, zu = z[st.lower][0], z[st.upper][0]
     np.testing.assert_allclose(zu - zl, 1.0)
-    zb = z[st["buffer"]]
+    zb = z[st.buffer]
     assert (np.minimum(np.abs(zb - zl), np.abs(zb - zu)) >= 0.5).all()
     np.testing.assert_allclose(np.linalg.norm(hcp.HOLLOW), hcp.L0)
     assert len(hcp.wedge_offsets(4)) == 10

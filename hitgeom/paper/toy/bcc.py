@@ -62,6 +62,7 @@ Notes
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -126,7 +127,61 @@ def bcc_bilayer(n=(2, 2, 3)):
     return pts, box, types
 
 
-def bcc_string_setup(n=(2, 2, 3)):
+@dataclass(frozen=True, eq=False)
+class SlideSetup:
+    """A set-up of the BCC toys: the periodic BCC bilayer with the cells that slide rigidly and
+    the cells they slide over marked (the string of :func:`bcc_string_setup`, the layer and
+    block slides of :func:`.bcc_slides.bcc_slide_setup`).
+
+    Lengths are in units of the mean cell volume^(1/3) (the model's unit: every cell has volume
+    1; the cubic lattice constant is a = 2^(1/3), :data:`A_CUBIC`); a slide by R moves the
+    sliders by R ``l0`` along ``axis``. The instance is frozen (its fields cannot be reassigned)
+    but the arrays are shared, not copied: copy ``points`` before moving cells.
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray of float
+        Cell centres on the lattice (the unslid BCC crystal, R = 0), model length units.
+    box : (3,) ndarray of float
+        Periodic box (nx a sqrt2, ny a sqrt2, nz a), model length units; volume N.
+    types : (N,) ndarray of int64
+        1 for the upper half of the bilayer, 0 for the lower half (:func:`bcc_bilayer`).
+    sliders : ndarray of int
+        Indices of the cells that slide: the string (sorted by x) for ``"string"``, the first
+        upper layer (z = a/2) for ``"layer"``, every type-1 cell for ``"block"``.
+    face : ndarray of int
+        Indices of the sliding cells next to the interface z = a/4 whose registry is measured
+        (``registry_measured``): the string itself, or the layer z = a/2.
+    across : ndarray of int
+        Indices of the lower-type cells the sliders slip over, the other side of the tensed
+        "strip": the string below (z = 0, y = 0, sorted by x) for ``"string"``, the layer z = 0
+        for ``"layer"``, and for ``"block"`` also the lower layer just above the block (the
+        second interface of the periodic bilayer).
+    l0 : float
+        Registry length a / sqrt2 = 0.8909 (:data:`L0`, model length units): the in-plane
+        offset of a sliding cell from its partner in BCC stacking; R = 1 - d / l0.
+    axis : (3,) ndarray of float
+        Unit slide direction, x (the [110] direction of the crystal).
+    n_slip : int
+        Slip planes between sliders and the other type: 1 for the string and the layer, 2 for
+        the block (divide areas and energies by it for one interface).
+    construction : {"string", "layer", "block"}
+        Which construction this is.
+    """
+
+    points: np.ndarray
+    box: np.ndarray
+    types: np.ndarray
+    sliders: np.ndarray
+    face: np.ndarray
+    across: np.ndarray
+    l0: float
+    axis: np.ndarray
+    n_slip: int
+    construction: str
+
+
+def bcc_string_setup(n=(2, 2, 3)) -> SlideSetup:
     """The BCC bilayer with its sliding string and the string below.
 
     Parameters
@@ -136,10 +191,10 @@ def bcc_string_setup(n=(2, 2, 3)):
 
     Returns
     -------
-    dict
-        ``points`` (N, 3), ``box`` (3,), ``types`` (N,) (of :func:`bcc_bilayer`), ``string``
-        and ``below`` (index arrays, sorted by x), ``l0`` (the registry length a / sqrt2),
-        ``axis`` (the unit slide direction, x).
+    SlideSetup
+        ``points``, ``box``, ``types`` of :func:`bcc_bilayer`; ``sliders`` and ``face`` the
+        sliding string (z = a/2, y = 0), ``across`` the string below (z = 0, y = 0), both
+        sorted by x; ``l0`` = a / sqrt2; ``axis`` x; ``n_slip`` 1; ``construction`` "string".
     """
     pts, box, types = bcc_bilayer(n)
     z, a = pts[:, 2], A_CUBIC
@@ -148,41 +203,44 @@ def bcc_string_setup(n=(2, 2, 3)):
     below = np.flatnonzero((np.abs(z) < tol) & (np.abs(pts[:, 1]) < tol))
     string = string[np.argsort(pts[string, 0])]
     below = below[np.argsort(pts[below, 0])]
-    return {"points": pts, "box": box, "types": types, "string": string, "below": below,
-            "l0": L0, "axis": np.array([1.0, 0.0, 0.0])}
+    return SlideSetup(points=pts, box=box, types=types, sliders=string, face=string, across=below,
+                      l0=L0, axis=np.array([1.0, 0.0, 0.0]), n_slip=1, construction="string")
 
 
 TENSIONS = ("strip", "interface", "all")
 
 
-def _masks(setup, tension):
-    n = len(setup["points"])
+def _tension_masks(setup: SlideSetup, tension: str):
+    """The two sides (a_mask, b_mask) of the facets that carry sigma in a :class:`SlideSetup`:
+    "strip" (sliders with ``across``), "interface" (sliders with every lower-type cell) or
+    "all" (every heterotypic facet)."""
+    n = len(setup.points)
     a_mask = np.zeros(n, bool)
-    a_mask[setup["string"]] = True
+    a_mask[setup.sliders] = True
     if tension == "strip":
         b_mask = np.zeros(n, bool)
-        b_mask[setup["below"]] = True
+        b_mask[setup.across] = True
     elif tension == "interface":
-        b_mask = setup["types"] == 0
+        b_mask = setup.types == 0
     elif tension == "all":
-        a_mask, b_mask = setup["types"] == 1, setup["types"] == 0
+        a_mask, b_mask = setup.types == 1, setup.types == 0
     else:
         raise ValueError(f"tension must be one of {', '.join(TENSIONS)}; got {tension!r}")
     return a_mask, b_mask
 
 
-def _row(setup, points, sigma, s0, kv, nominal, slide, tension):
-    a_mask, b_mask = _masks(setup, tension)
+def _row(setup: SlideSetup, points, sigma, s0, kv, nominal, slide, tension):
+    a_mask, b_mask = _tension_masks(setup, tension)
     string = np.zeros(len(points), bool)
-    string[setup["string"]] = True
-    r = strip_energy(points, setup["box"], a_mask, b_mask, s0=s0, sigma=sigma, kv=kv,
+    string[setup.sliders] = True
+    r = strip_energy(points, setup.box, a_mask, b_mask, s0=s0, sigma=sigma, kv=kv,
                      group=string)
-    R, _ = partner_registry(r.tess, setup["string"], setup["types"] == 0, setup["l0"])
+    R, _ = partner_registry(r.tess, setup.face, setup.types == 0, setup.l0)
     return {"registry": nominal, "slide": slide, "registry_measured": float(np.nanmean(R)),
             "shared_area": r.shared_area, "shape_energy": r.shape_energy,
             "string_shape_energy": r.group_shape_energy,
             "interfacial_energy": sigma * r.shared_area, "energy": r.energy, "sigma": sigma,
-            "n_string": len(setup["string"]), "tension": tension}
+            "n_string": len(setup.sliders), "tension": tension}
 
 
 RELAX = (False, "shape", "full")
@@ -249,19 +307,19 @@ def bcc_string_scan(sigma: float = 1.0, registry=None, *, relax=False, s0: float
     if relax not in RELAX:
         raise ValueError(f"relax must be False, 'shape' or 'full'; got {relax!r}")
     setup = bcc_string_setup(n)
-    p_lat, box, l0 = setup["points"], setup["box"], setup["l0"]
+    p_lat, box, l0 = setup.points, setup.box, setup.l0
     n_cells = len(p_lat)
-    a_mask, b_mask = _masks(setup, tension)
+    a_mask, b_mask = _tension_masks(setup, tension)
     free = np.ones((n_cells, 3), bool)
-    free[setup["below"]] = False
-    free[setup["string"], 0] = False
+    free[setup.across] = False
+    free[setup.sliders, 0] = False
     if not free_string:
-        free[setup["string"]] = False
+        free[setup.sliders] = False
     rows = []
     for r in registry:
         # sliding by -r l0 along x moves the cell at x = l0 towards the partner at x = 0
         p = p_lat.copy()
-        p[setup["string"], 0] -= r * l0
+        p[setup.sliders, 0] -= r * l0
         folded = float(np.abs(((r + 1.0) % 2.0) - 1.0))  # even about 0 and 1, period 2
         p, extra = relax_variant(p, box, free, a_mask, b_mask, relax, s0=s0, sigma=sigma, kv=kv, ftol=ftol,
                                  max_eval=max_eval)

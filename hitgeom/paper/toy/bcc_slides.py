@@ -48,17 +48,18 @@ import numpy as np
 import pandas as pd
 
 from ._registry_scan import partner_registry, relax_variant, strip_energy
-from .bcc import A_CUBIC, L0, RELAX, S0, bcc_bilayer
+from .bcc import A_CUBIC, L0, RELAX, S0, SlideSetup, bcc_bilayer
+from .bcc import TENSIONS  # noqa: F401  (the slides take the string's tensions)
+from .bcc import _tension_masks as _masks
 
 CONSTRUCTIONS = ("layer", "block")
-TENSIONS = ("strip", "interface", "all")
 #: area of the square prism a x a x a/2, the sliding layer's cells at R = 1 (l0^2)
 PRISM_AREA = 4.0 * A_CUBIC ** 2
 #: its bottom face, shared with the cell below at R = 1 (l0^2)
 PRISM_FACE = A_CUBIC ** 2
 
 
-def bcc_slide_setup(construction: str = "layer", n=(2, 2, 3)) -> dict:
+def bcc_slide_setup(construction: str = "layer", n=(2, 2, 3)) -> SlideSetup:
     """The BCC bilayer with the cells of a layer or a block slide marked.
 
     Parameters
@@ -71,12 +72,12 @@ def bcc_slide_setup(construction: str = "layer", n=(2, 2, 3)) -> dict:
 
     Returns
     -------
-    dict
-        ``points`` (N, 3), ``box`` (3,), ``types`` (N,); ``sliders`` (indices of the sliding
+    SlideSetup
+        ``points``, ``box``, ``types`` of :func:`.bcc.bcc_bilayer`; ``sliders`` (the sliding
         cells); ``face`` (the sliding layer next to the interface, z = a/2); ``across`` (the
         lower-type layers the sliders slip over: z = 0, and for the block also the layer just
-        above it); ``l0`` (a / sqrt2, the registry length); ``n_slip`` (slip planes with the
-        other type: 1 for the layer, 2 for the block); ``construction``.
+        above it); ``l0`` (a / sqrt2, the registry length); ``axis`` x; ``n_slip`` (slip planes
+        with the other type: 1 for the layer, 2 for the block); ``construction``.
     """
     if construction not in CONSTRUCTIONS:
         raise ValueError(f"construction must be one of {', '.join(CONSTRUCTIONS)}; got {construction!r}")
@@ -90,24 +91,9 @@ def bcc_slide_setup(construction: str = "layer", n=(2, 2, 3)) -> dict:
     else:
         sliders = np.flatnonzero(types == 1)
         across = np.flatnonzero((layer == 0) | (layer == top + 1))
-    return {"points": pts, "box": box, "types": types, "sliders": sliders, "face": face, "across": across,
-            "l0": L0, "n_slip": 1 if construction == "layer" else 2, "construction": construction}
-
-
-def _masks(setup, tension):
-    n = len(setup["points"])
-    a_mask = np.zeros(n, bool)
-    a_mask[setup["sliders"]] = True
-    if tension == "strip":
-        b_mask = np.zeros(n, bool)
-        b_mask[setup["across"]] = True
-    elif tension == "interface":
-        b_mask = setup["types"] == 0
-    elif tension == "all":
-        a_mask, b_mask = setup["types"] == 1, setup["types"] == 0
-    else:
-        raise ValueError(f"tension must be one of {', '.join(TENSIONS)}; got {tension!r}")
-    return a_mask, b_mask
+    return SlideSetup(points=pts, box=box, types=types, sliders=sliders, face=face, across=across, l0=L0,
+                      axis=np.array([1.0, 0.0, 0.0]), n_slip=1 if construction == "layer" else 2,
+                      construction=construction)
 
 
 def bcc_slide_scan(sigma: float = 0.0, registry=None, *, construction: str = "layer", tension: str = "strip",
@@ -168,10 +154,10 @@ def bcc_slide_scan(sigma: float = 0.0, registry=None, *, construction: str = "la
     if relax not in RELAX:
         raise ValueError(f"relax must be False, 'shape' or 'full'; got {relax!r}")
     setup = bcc_slide_setup(construction, n)
-    p_lat, box, l0 = setup["points"], setup["box"], setup["l0"]
+    p_lat, box, l0 = setup.points, setup.box, setup.l0
     a_mask, b_mask = _masks(setup, tension)
     sliders = np.zeros(len(p_lat), bool)
-    sliders[setup["sliders"]] = True
+    sliders[setup.sliders] = True
     free = np.repeat(~sliders[:, None], 3, axis=1)
     rows = []
     for r in registry:
@@ -180,12 +166,12 @@ def bcc_slide_scan(sigma: float = 0.0, registry=None, *, construction: str = "la
         p, extra = relax_variant(p, box, free, a_mask, b_mask, relax, s0=s0, sigma=sigma, kv=kv, ftol=ftol,
                                  max_eval=max_eval, hold_mean=(0, 1))
         e = strip_energy(p, box, a_mask, b_mask, s0=s0, sigma=sigma, kv=kv, group=sliders)
-        R, _ = partner_registry(e.tess, setup["face"], setup["types"] == 0, l0)
+        R, _ = partner_registry(e.tess, setup.face, setup.types == 0, l0)
         row = {"registry": float(np.abs(((r + 1.0) % 2.0) - 1.0)), "slide": float(r),
                "registry_measured": float(np.nanmean(R)), "shared_area": e.shared_area,
                "shape_energy": e.shape_energy, "slider_shape_energy": e.group_shape_energy,
                "interfacial_energy": sigma * e.shared_area, "energy": e.energy, "sigma": sigma,
-               "n_sliders": int(sliders.sum()), "n_slip": setup["n_slip"], "construction": construction,
+               "n_sliders": int(sliders.sum()), "n_slip": setup.n_slip, "construction": construction,
                "tension": tension, "relax": relax or "rigid"}
         rows.append({**row, **(extra if relax else {})})
     return pd.DataFrame(rows)

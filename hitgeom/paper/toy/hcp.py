@@ -35,6 +35,7 @@ offset's relaxation starts from that state.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -68,7 +69,50 @@ def wedge_offsets(m: int = 5) -> np.ndarray:
     return np.array(pts)
 
 
-def hcp_setup(n=(3, 2), *, n_buffer: int = 48, h: float = 1.0, seed: int = 0):
+@dataclass(frozen=True, eq=False)
+class HCPSetup:
+    """The set-up of the HCP toy: two flat triangular-lattice layers in HCP registry across the
+    interface plane, and the random buffer filling the rest of the periodic box.
+
+    Lengths are in units of the mean cell volume^(1/3) (the model's unit: the box volume is N;
+    the triangular lattice spacing is a = (2 / sqrt3)^(1/2), :data:`A_TRI`). The instance is
+    frozen (its fields cannot be reassigned) but the arrays are shared, not copied: copy
+    ``points`` before moving cells.
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray of float
+        Cell centres, model length units: the lower layer, then the upper layer (in HCP
+        registry, R = 0), then the unrelaxed buffer; x and y wrapped into the box.
+    box : (3,) ndarray of float
+        Periodic box (nx a, ny a sqrt3, Lz), model length units, Lz giving volume N.
+    types : (N,) ndarray of int64
+        0 for the lower layer, 1 for the upper layer; the buffer typed by z (type 1 from the
+        interface plane up to half a box above it).
+    lower : ndarray of int
+        Indices of the lower interfacial layer (type 0, at height z_lo).
+    upper : ndarray of int
+        Indices of the upper interfacial layer (type 1, at z_lo + h), the one that slides.
+    buffer : ndarray of int
+        Indices of the buffer cells (relaxed; the layers are held).
+    l0 : float
+        Registry length a / sqrt3 = 0.6204 (:data:`L0`, model length units): the in-plane
+        offset of HCP stacking; R = 1 - d / l0.
+    h : float
+        Distance between the two layers along z (model length units).
+    """
+
+    points: np.ndarray
+    box: np.ndarray
+    types: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    buffer: np.ndarray
+    l0: float
+    h: float
+
+
+def hcp_setup(n=(3, 2), *, n_buffer: int = 48, h: float = 1.0, seed: int = 0) -> HCPSetup:
     """The two interfacial layers in HCP registry plus the random buffer.
 
     Parameters
@@ -78,13 +122,13 @@ def hcp_setup(n=(3, 2), *, n_buffer: int = 48, h: float = 1.0, seed: int = 0):
     n_buffer : int
         Buffer cells.
     h : float
-        Distance between the two layers (l0).
+        Distance between the two layers (model length units, mean cell volume^(1/3)).
     seed : int
         Buffer positions.
 
     Returns
     -------
-    dict
+    HCPSetup
         ``points``, ``box``, ``types``, ``lower`` and ``upper`` (index arrays of the layers),
         ``buffer`` (indices), ``l0``, ``h``.
     """
@@ -119,32 +163,32 @@ def hcp_setup(n=(3, 2), *, n_buffer: int = 48, h: float = 1.0, seed: int = 0):
     # type 1 from the interface plane up to half a box above it (periodic bilayer)
     types = (((pts[:, 2] - zmid) % lz) < 0.5 * lz).astype(np.int64)
     types[:m], types[m:2 * m] = 0, 1
-    return {"points": pts, "box": box, "types": types, "lower": np.arange(m),
-            "upper": np.arange(m, 2 * m), "buffer": np.arange(2 * m, n_total), "l0": L0, "h": h}
+    return HCPSetup(points=pts, box=box, types=types, lower=np.arange(m), upper=np.arange(m, 2 * m),
+                    buffer=np.arange(2 * m, n_total), l0=L0, h=h)
 
 
 _RELAXED_BUFFER: dict = {}
 
 
-def _relaxed_start(setup, key, s0, kv, ftol, max_eval):
+def _relaxed_start(setup: HCPSetup, key, s0, kv, ftol, max_eval):
     """The buffer relaxed at zero tension with the layers in HCP registry (cached per key)."""
     if key not in _RELAXED_BUFFER:
-        n = len(setup["points"])
+        n = len(setup.points)
         free = np.zeros((n, 3), bool)
-        free[setup["buffer"]] = True
+        free[setup.buffer] = True
         a_mask, b_mask = _masks(setup)
-        res = relax_constrained(setup["points"], setup["box"], free, a_mask, b_mask, s0=s0,
+        res = relax_constrained(setup.points, setup.box, free, a_mask, b_mask, s0=s0,
                                 sigma=0.0, kv=kv, ftol=ftol, max_eval=max_eval)
         _RELAXED_BUFFER[key] = res.points
     return _RELAXED_BUFFER[key].copy()
 
 
-def _masks(setup):
-    n = len(setup["points"])
+def _masks(setup: HCPSetup):
+    n = len(setup.points)
     a_mask = np.zeros(n, bool)
-    a_mask[setup["upper"]] = True
+    a_mask[setup.upper] = True
     b_mask = np.zeros(n, bool)
-    b_mask[setup["lower"]] = True
+    b_mask[setup.lower] = True
     return a_mask, b_mask
 
 
@@ -196,30 +240,30 @@ def hcp_layer_scan(sigma: float = 0.1, registry=None, *, s0: float = 5.5, offset
         offsets = (1.0 - np.asarray(registry, float))[:, None] * HOLLOW[None, :]
     offsets = np.atleast_2d(np.asarray(offsets, float))
     setup = hcp_setup(n, n_buffer=n_buffer, h=h, seed=seed)
-    box = setup["box"]
+    box = setup.box
     key = (tuple(int(v) for v in np.broadcast_to(n, 2)), n_buffer, h, seed, s0, kv, ftol, max_eval)
     start = _relaxed_start(setup, key, s0, kv, ftol, 5 * max_eval)
     n_cells = len(start)
     a_mask, b_mask = _masks(setup)
     free = np.zeros((n_cells, 3), bool)
-    free[setup["buffer"]] = True
+    free[setup.buffer] = True
     layers = np.zeros(n_cells, bool)
-    layers[setup["lower"]] = layers[setup["upper"]] = True
-    lattice_upper = setup["points"][setup["upper"], :2] - HOLLOW
+    layers[setup.lower] = layers[setup.upper] = True
+    lattice_upper = setup.points[setup.upper, :2] - HOLLOW
     rows = []
     for off in offsets:
         p = start.copy()
-        p[setup["upper"], :2] = (lattice_upper + off) % box[:2]
+        p[setup.upper, :2] = (lattice_upper + off) % box[:2]
         p, extra = relax_variant(p, box, free, a_mask, b_mask, relax, s0=s0, sigma=sigma, kv=kv, ftol=ftol,
                                  max_eval=max_eval)
         r = strip_energy(p, box, a_mask, b_mask, s0=s0, sigma=sigma, kv=kv, group=layers)
-        R, _ = partner_registry(r.tess, setup["upper"], b_mask, L0)
+        R, _ = partner_registry(r.tess, setup.upper, b_mask, L0)
         row = {"registry": float(1.0 - np.linalg.norm(off) / L0),
                "registry_measured": float(np.nanmean(R)), "offset_x": off[0], "offset_y": off[1],
                "shared_area": r.shared_area, "shape_energy": r.shape_energy,
                "layer_shape_energy": r.group_shape_energy,
                "interfacial_energy": sigma * r.shared_area, "energy": r.energy,
-               "sigma": sigma, "s0": s0, "n_layer": len(setup["upper"])}
+               "sigma": sigma, "s0": s0, "n_layer": len(setup.upper)}
         row.update(extra)
         rows.append(row)
     return pd.DataFrame(rows)
