@@ -1,13 +1,14 @@
 """Does the time step change the signatures? The same bilayer start run at dt and at smaller
 steps over the same model time, the signatures measured on snapshots at the same times.
 
-    python benchmarks/time_step.py --sigma 4 20 --dt 0.01 0.0025 --time 60 --measure-from 30
+    python benchmarks/time_step.py --sigma 0.6 2.4 --dt 0.01 0.0025 --seed 3 4 5 6 --time 60 --measure-from 30
 
 At high tension the explicit Euler step of the model overshoots the cusp of the interface
 energy (consecutive displacements of a cell point in opposite directions), so a snapshot catches
-interface cells off their mean positions. This prints, per (sigma, dt), the mean and spread of
-each signature over the snapshots and the mean cosine between consecutive displacements, and
-writes the rows to --out (CSV).
+interface cells off their mean positions. This prints, per (sigma, dt, seed), the mean and spread
+of each signature over the snapshots and the mean cosine between consecutive displacements, and
+writes the rows to --out (CSV). Runs at the same seed share their initial state; differences
+between seeds at one dt show how far single runs scatter at these times.
 """
 
 from __future__ import annotations
@@ -65,18 +66,19 @@ def main(argv=None) -> None:
     ap.add_argument("--every", type=float, default=2.5, help="time between snapshots")
     ap.add_argument("--s0", type=float, default=5.5)
     ap.add_argument("--n", type=int, default=512)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seed", type=int, nargs="+", default=[1], help="seeds (one run per seed and dt)")
     ap.add_argument("--out", default="time_step.csv")
     a = ap.parse_args(argv)
     rows = []
     for sigma in a.sigma:
-        for dt in a.dt:
-            rows += run(sigma, dt, total_time=a.time, measure_from=a.measure_from, every=a.every, s0=a.s0,
-                        n=a.n, seed=a.seed)
-            pd.DataFrame(rows).to_csv(a.out, index=False)
+        for seed in a.seed:
+            for dt in a.dt:
+                rows += [{**r, "seed": seed} for r in run(sigma, dt, total_time=a.time, measure_from=a.measure_from,
+                                                           every=a.every, s0=a.s0, n=a.n, seed=seed)]
+                pd.DataFrame(rows).to_csv(a.out, index=False)
     df = pd.DataFrame(rows)
-    summary = df.groupby(["sigma", "dt"]).agg({**{k: ["mean", "std"] for k in KEYS}, "step_cosine": "first",
-                                               "wall_s": "first"})
+    summary = df.groupby(["sigma", "dt", "seed"]).agg({**{k: ["mean", "std"] for k in KEYS},
+                                                       "step_cosine": "first", "wall_s": "first"})
     with pd.option_context("display.width", 200, "display.max_columns", 40, "display.precision", 4):
         print(summary)
 
