@@ -1,7 +1,7 @@
 """Time one dynamics step of the Voronoi model against freud's Voronoi on the same points.
 
 Usage: python benchmarks/bench_step.py [--sizes 512 4096] [--steps 100] [--warmup 200]
-       [--modes fresh kinetic] [--freud-threads 0]
+       [--modes fresh kinetic] [--freud-threads 0] [--passes]
 
 A fluid bilayer (s0 = 5.5, sigma = 1) is first run for ``--warmup`` steps, then ``--steps``
 steps are timed from the same state: with a fresh triangulation every step, and with the
@@ -10,6 +10,12 @@ is tessellation + forces + update, as ``hitgeom.sim.step`` does it; freud's
 ``Voronoi().compute`` is timed on the positions of every 10th step of the first mode, in the
 same process, with ``--freud-threads`` threads (0: freud's default, all cores). hitgeom runs on
 one thread.
+
+``--modes periodic`` (not in the default modes) times the periodic triangulation of the originals
+(``hitgeom.geometry.periodic.PeriodicEngine``, experimental, not used by the simulator): its
+"full rebuilds" are fresh builds after a failed flip repair, "local rebuilds" the moves it split
+in halves. ``--passes`` then also prints, per size, the median time of each of its passes on the
+final state of the timed steps (ms).
 """
 
 from __future__ import annotations
@@ -25,8 +31,9 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=[512, 4096])
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--warmup", type=int, default=200)
-    ap.add_argument("--modes", nargs="+", default=["fresh", "kinetic"], choices=["fresh", "kinetic"])
+    ap.add_argument("--modes", nargs="+", default=["fresh", "kinetic"], choices=["fresh", "kinetic", "periodic"])
     ap.add_argument("--freud-threads", type=int, default=0)
+    ap.add_argument("--passes", action="store_true", help="per-pass times of the periodic engine")
     args = ap.parse_args(argv)
 
     try:
@@ -35,6 +42,7 @@ def main(argv=None):
         raise SystemExit("bench_step.py compares with freud: pip install '.[bench]'") from None
 
     from hitgeom.geometry.kinetic import KineticTriangulation
+    from hitgeom.geometry.periodic import PeriodicEngine
     from hitgeom.sim import SimParams, dynamics_generator, initial_state, step
 
     if args.freud_threads:
@@ -55,12 +63,12 @@ def main(argv=None):
         voro = freud.locality.Voronoi()
         rows, t_freud, rows_reasons = [], [], {}
         for mode in args.modes:
-            engine = KineticTriangulation(box) if mode == "kinetic" else None
+            engine = {"kinetic": KineticTriangulation, "periodic": PeriodicEngine}.get(mode, lambda b: None)(box)
             rng = np.random.default_rng(7)
             s, times = s0, []
             if engine is not None:
                 engine.tessellate(s.positions)  # the first build is not a repair
-                engine.counters.update(steps=0, flips=0, full_rebuilds=0, local_rebuilds=0, unfolded=0)
+                engine.counters.update({k: 0 for k in engine.counters})
             for k in range(args.steps):
                 t0 = time.perf_counter()
                 s, _ = step(s, p, rng, engine)
@@ -69,9 +77,11 @@ def main(argv=None):
                     t0 = time.perf_counter()
                     voro.compute((fbox, s.positions - box / 2))
                     t_freud.append(time.perf_counter() - t0)
-            c = engine.counters if engine is not None else None
+            c = _counters(engine)
             rows.append((mode, 1e3 * np.median(times), c))
             rows_reasons[mode] = dict(engine.reasons) if engine is not None else {}
+            if mode == "periodic" and args.passes:
+                passes = _periodic_passes(engine, s, p)
         f = 1e3 * np.median(t_freud)
         for mode, ms, c in rows:
             full = f"{c['full_rebuilds']}/{args.steps}" if c else f"{args.steps}/{args.steps}"
@@ -84,6 +94,56 @@ def main(argv=None):
             if c is not None:
                 why = rows_reasons[mode]
                 print(f"<!-- N = {n} {mode}: why repairs gave up: {why or 'never'} -->", flush=True)
+        if "periodic" in args.modes and args.passes:
+            print(f"<!-- N = {n} periodic passes (ms): "
+                  + ", ".join(f"{k} {v:.3f}" for k, v in passes.items()) + " -->", flush=True)
+
+
+def _counters(engine):
+    """The table's counters of a kinetic or periodic engine (None for fresh builds)."""
+    if engine is None:
+        return None
+    c = engine.counters
+    if "full_rebuilds" in c:
+        return c
+    bisected = engine.tri.counters["bisections"] if engine.tri is not None else 0
+    return {"full_rebuilds": c["rebuilds"], "local_rebuilds": bisected, "flips": c["flips"], "unfolded": 0}
+
+
+def _periodic_passes(engine, s, p, repeats=30):
+    """Median time (ms) of each pass of the periodic engine on the state ``s``."""
+    from hitgeom.geometry import _periodic_build as PB
+    from hitgeom.geometry import _periodic_voronoi as PV
+    from hitgeom.sim import energy_of
+
+    tri = engine.tri
+    tri.repair(s.positions)
+    X, box, n, K = tri.points, tri.box, tri.n_points, tri.n_tets
+    V, O, NB, NF, E, FE = tri._V, tri._O, tri._NB, tri._NF, tri._E, tri._FE
+    H, _, _, _, _ = PB.circumcentres(X, box, V, O, K)
+    avec, cnum, wsum, _ = PV.face_geometry(X, box, V, O, NB, NF, H, E, FE, K, n)
+    v = tri.voronoi()
+    _, w = energy_of(v, s.types, s0=p.s0, sigma=p.sigma)
+    pos = s.positions.copy()
+    work = {
+        "circumcentres": lambda: PB.circumcentres(X, box, V, O, K),
+        "face geometry": lambda: PV.face_geometry(X, box, V, O, NB, NF, H, E, FE, K, n),
+        "facet table": lambda: PV.facet_table(X, box, FE, avec, cnum, wsum, 1e-12, n),
+        "voronoi (all three)": tri.voronoi,
+        "energy weights": lambda: energy_of(v, s.types, s0=p.s0, sigma=p.sigma),
+        "forces": lambda: v.gradient(*w),
+        "flip repair, no move": lambda: tri.repair(pos),  # last: it makes v stale
+    }
+    out = {}
+    for name, fn in work.items():
+        ts = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+        out[name] = 1e3 * float(np.median(ts))
+    out["tetrahedra per point"] = K / n
+    return out
 
 
 if __name__ == "__main__":

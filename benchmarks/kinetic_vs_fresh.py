@@ -1,6 +1,7 @@
 """The kinetic engine against fresh builds, step after step, at any size and state.
 
 Usage: python benchmarks/kinetic_vs_fresh.py [--n 512] [--warmup 1500] [--steps 300] [--permuted]
+       [--engine kinetic]
 
 A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps with the kinetic engine; then, for
 ``--steps`` steps, the kinetic tessellation of each state is compared with a fresh build of the
@@ -10,6 +11,9 @@ largest force). Prints the steps that differ, the force differences and the engi
 warm-ups that are too slow for them. With ``--permuted`` a fresh build of the same points in a
 random order is compared with the fresh build too: the spread of the forces between two exact
 builds (the order of the sums), against which the kinetic engine's differences are to be read.
+``--engine periodic`` compares the periodic triangulation of the originals instead
+(``hitgeom.geometry.periodic.PeriodicEngine``, experimental; the warm-up still runs the kinetic
+engine, so both start from the same state).
 """
 
 from __future__ import annotations
@@ -25,10 +29,12 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=1500)
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--permuted", action="store_true")
+    ap.add_argument("--engine", choices=["kinetic", "periodic"], default="kinetic")
     args = ap.parse_args(argv)
 
     from hitgeom.geometry import tessellate
     from hitgeom.geometry.kinetic import KineticTriangulation
+    from hitgeom.geometry.periodic import PeriodicEngine
     from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
 
     p = SimParams(n=args.n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
@@ -38,7 +44,7 @@ def main(argv=None):
     kt = KineticTriangulation(box)
     for _ in range(args.warmup):
         s, _ = step(s, p, rd, kt)
-    kt = KineticTriangulation(box)  # counters from here
+    kt = (KineticTriangulation if args.engine == "kinetic" else PeriodicEngine)(box)  # counters from here
     rel, bad, rel_fresh = [], 0, []
     order = np.random.default_rng(0)
     for i in range(args.steps):
@@ -62,6 +68,17 @@ def main(argv=None):
             print(f"step {i}: differs (geometry equal: {same}, force difference {rel[-1]:.2e})")
         s, _ = step(s, p, rd, kt)
     c = kt.counters
+    if args.engine == "periodic":
+        print(f"N = {args.n}, {args.warmup} steps in, periodic engine: {bad} of {args.steps} steps differ from a "
+              f"fresh build; force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")
+        if rel_fresh:
+            print(f"two fresh builds (points in another order): force difference max {max(rel_fresh):.1e}, "
+                  f"median {np.median(rel_fresh):.1e} of the largest force")
+        # each loop calls the engine twice (the comparison, then the step on the same points)
+        print(f"engine calls {c['steps']}: repaired by flips {c['repairs']}, rebuilt {c['rebuilds']} (the first "
+              f"build included), handed over {c['handed_over']}; flips per step {c['flips'] / args.steps:.0f}; "
+              f"why repairs gave up: {kt.reasons or 'never'}")
+        return
     # each loop calls the engine twice (the comparison, then the step on the same points)
     print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "
           f"force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")

@@ -36,7 +36,10 @@ def test_every_kernel_is_cached_and_the_warmup_covers_them():
         if disp.targetoptions.get("inline", "never") == "never" and module not in warmup.MODULES:
             outside.add(module)
     assert uncached == []
-    assert outside <= {"hitgeom.geometry._local"}  # reached only by rare repairs: compiled when needed
+    # reached only by rare repairs, or (the periodic triangulation) not yet used by the
+    # simulator: compiled when needed
+    assert outside <= {"hitgeom.geometry._local", "hitgeom.geometry._periodic_build",
+                       "hitgeom.geometry._periodic_voronoi", "hitgeom.geometry._periodic_flips"}
 
 
 def test_a_warm_cache_is_seen_as_warm(capsys):

@@ -1,0 +1,217 @@
+"""The periodic triangulation of the originals (no image shell): its structure, its Voronoi
+tessellation against a fresh build's, and its flip repair after the points move."""
+
+import numpy as np
+import pytest
+
+from hitgeom import data
+from hitgeom.geometry import tessellate
+from hitgeom.geometry.periodic import PeriodicEngine, PeriodicTriangulation
+from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
+
+from .helpers import facet_dict
+
+CLEAN = {"n_negative": 0, "n_asymmetric": 0, "n_mismatched": 0, "n_bad_offsets": 0, "n_bad_edge_table": 0,
+         "euler": 0, "n_sphere_violations": 0}
+
+
+def _assert_clean(report, n):
+    for key, value in CLEAN.items():
+        assert report[key] == value, (key, report)
+    assert report["n_vertices"] == n
+    assert report["n_faces"] == 2 * report["n_tets"]  # every face glued to exactly one other
+    assert report["n_edges"] == n + report["n_tets"]  # V - E + F - T = 0 with F = 2 T
+
+
+def _assert_same_tessellation(v, t, *, types=None, ftol=1e-11):
+    """The periodic Voronoi ``v`` against the Tessellation ``t`` of the same points, in the same
+    frame: cells to 1e-12, every facet (pair, shift) with its area, forces of the model."""
+    np.testing.assert_allclose(v.volumes, t.volumes, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v.areas, t.areas, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(v.n_faces, t.n_faces)
+    a, b = facet_dict(v), facet_dict(t)
+    assert a.keys() == b.keys()
+    assert max(abs(a[k] - b[k]) for k in a) <= 1e-12
+    if types is None:
+        types = np.arange(t.n_cells) % 2
+    _, wa = energy_of(v, types, s0=5.5, sigma=1.0)
+    _, wb = energy_of(t, types, s0=5.5, sigma=1.0)
+    fa, fb = v.gradient(*wa), t.gradient(*wb)
+    assert np.abs(fa - fb).max() <= ftol * np.abs(fb).max()
+
+
+@pytest.mark.parametrize("n", [64, 512, 4096])
+def test_structure_of_random_points(n):
+    """One tetrahedron per periodic class: positive, glued symmetrically with consistent
+    offsets, the Euler characteristic of the 3-torus, about 6.77 N tetrahedra (the Poisson mean),
+    every circumsphere empty over the whole periodic set."""
+    p, box = data.random_points(n, seed=n)
+    pt = PeriodicTriangulation.from_points(p, box)
+    assert pt is not None
+    report = pt.check()
+    _assert_clean(report, n)
+    assert 6.3 * n <= pt.n_tets <= 7.2 * n
+    # canonical offsets: the vertex of smallest index sits at offset 0
+    first = np.argmin(pt.vertices, axis=1)
+    assert not pt.offsets[np.arange(pt.n_tets), first].any()
+    # every tetrahedron once: no two rows of the same periodic class
+    keys = pt.canonical_keys()
+    assert np.unique(keys, axis=0).shape[0] == pt.n_tets
+    # and the extended set's Delaunay tetrahedra, less the images: a fresh build with Qhull
+    # gives the same classes
+    q = PeriodicTriangulation.from_points(p, box, method="qhull")
+    np.testing.assert_array_equal(q.canonical_keys(), keys)
+
+
+@pytest.mark.parametrize("n", [64, 512, 4096])
+def test_voronoi_equals_tessellate(n):
+    p, box = data.random_points(n, seed=7 * n)
+    pt = PeriodicTriangulation.from_points(p, box)
+    v, t = pt.voronoi(), tessellate(p, box)
+    _assert_same_tessellation(v, t)
+    assert abs(v.volumes.sum() - np.prod(box)) <= 1e-9 * np.prod(box)
+    if n == 512:
+        np.testing.assert_allclose(v.centroids, t.centroids, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v.gyration_tensors, t.gyration_tensors, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v.facet_normals[np.argsort(v.facet_areas)][-100:],
+                                   t.facet_normals[np.argsort(t.facet_areas)][-100:], rtol=0, atol=1e-9)
+
+
+def test_bilayer_state_and_anisotropic_box():
+    """The simulator's initial bilayer, and random points in a 2:1:1 box."""
+    s = initial_state(SimParams(n=512, s0=5.5, sigma=1.0, initial="bilayer", seed=1), seed=1)
+    pt = PeriodicTriangulation.from_points(s.positions, s.box)
+    _assert_clean(pt.check(), 512)
+    _assert_same_tessellation(pt.voronoi(), tessellate(s.positions, s.box), types=s.types)
+    rng = np.random.default_rng(3)
+    box = np.array([10.0, 5.0, 5.0])
+    p = rng.uniform(0, 1, (250, 3)) * box
+    pt = PeriodicTriangulation.from_points(p, box)
+    _assert_clean(pt.check(), 250)
+    _assert_same_tessellation(pt.voronoi(), tessellate(p, box))
+
+
+def test_small_and_degenerate_boxes_fall_back_or_are_exact():
+    """Where a point meets its own image in one tetrahedron (tiny boxes) or Qhull's
+    triangulation of cospherical clusters differs between translates (FCC), there is no
+    periodic triangulation of the originals: None, the image-shell engines' case. Where one is
+    built, even at N = 8, it is exact."""
+    assert PeriodicTriangulation.from_points(*data.random_points(4, seed=0)) is None
+    assert PeriodicTriangulation.from_points(*data.fcc(3)) is None
+    built = 0
+    for seed in range(12):
+        p, box = data.random_points(8, seed=seed)
+        pt = PeriodicTriangulation.from_points(p, box)
+        if pt is None:
+            continue
+        built += 1
+        _assert_clean(pt.check(), 8)
+        _assert_same_tessellation(pt.voronoi(), tessellate(p, box))
+    assert built >= 3
+    # BCC: Qhull's triangulation, cospherical but consistent between translates
+    p, box = data.bcc(3)
+    pt = PeriodicTriangulation.from_points(p, box)
+    _assert_clean(pt.check(), len(p))
+    np.testing.assert_allclose(pt.voronoi().volumes, tessellate(p, box).volumes, atol=1e-12)
+
+
+def test_check_sees_broken_structures():
+    """The verification is not vacuous: each kind of damage is reported."""
+    p, box = data.random_points(64, seed=1)
+    pt = PeriodicTriangulation.from_points(p, box)
+    t = 5
+    V, O, NB = pt._V, pt._O, pt._NB
+    V[t, [0, 1]] = V[t, [1, 0]]  # inverted (and its faces' neighbours no longer match up)
+    O[t, [0, 1]] = O[t, [1, 0]]
+    assert pt.check(spheres=False)["n_negative"] == 1
+    V[t, [0, 1]] = V[t, [1, 0]]
+    O[t, [0, 1]] = O[t, [1, 0]]
+    k = int(np.argmax(V[t] != V[t].min()))
+    O[t, k, 0] += 1  # one vertex shifted by a box: faces no longer match their neighbours'
+    r = pt.check()
+    assert r["n_mismatched"] > 0 and r["n_sphere_violations"] > 0
+    O[t, k, 0] -= 1
+    NB[t, 0], NB[t, 1] = NB[t, 1], NB[t, 0]
+    assert pt.check(spheres=False)["n_asymmetric"] > 0
+    NB[t, 0], NB[t, 1] = NB[t, 1], NB[t, 0]
+    _assert_clean(pt.check(), 64)
+    pt._X[3] += 0.4  # a point moved without a repair: the triangulation is no longer Delaunay
+    assert pt.check()["n_sphere_violations"] > 0
+
+
+@pytest.mark.parametrize("eps", [0.01, 0.05])
+def test_repair_after_random_displacements_equals_fresh_build(eps):
+    """Every point displaced at random (eps spacings per axis, many across the box faces), ten
+    times in a row: after each repair the triangulation has the fresh build's tetrahedra (by
+    periodic class) and its tessellation the fresh build's."""
+    n = 512
+    p, box = data.random_points(n, seed=5)
+    pt = PeriodicTriangulation.from_points(p, box)
+    rng = np.random.default_rng(11)
+    crossed = np.zeros(n, dtype=bool)
+    for _ in range(10):
+        p = p + rng.normal(scale=eps, size=p.shape)
+        assert pt.repair(p)
+        assert pt.counters["flips"] > 0
+        wrapped = p % box
+        shift = np.round((pt.points - wrapped) / box).astype(np.int64)
+        crossed |= shift.any(axis=1)
+        fresh = PeriodicTriangulation.from_points(wrapped, box)
+        np.testing.assert_array_equal(pt.canonical_keys(frame_shift=shift), fresh.canonical_keys())
+    _assert_clean(pt.check(), n)
+    assert crossed.sum() >= 5
+    # renumbering (tetrahedra along a Morton curve, facets compacted) changes no periodic class
+    before = pt.canonical_keys()
+    vol_before = pt.voronoi().volumes
+    pt.renumber()
+    _assert_clean(pt.check(), n)
+    np.testing.assert_array_equal(pt.canonical_keys(), before)
+    np.testing.assert_allclose(pt.voronoi().volumes, vol_before, rtol=0, atol=1e-13)
+    # the tessellation, in the fresh build's frame: volumes and areas do not depend on the frame,
+    # facet shifts change by the frame shifts of their two cells
+    v, t = pt.voronoi(), tessellate(wrapped, box)
+    i, j = v.facet_pairs.T
+    moved = v.facet_shifts + shift[j] - shift[i]
+    lhs = {(int(a), int(b), tuple(s)): x for a, b, s, x in zip(i, j, moved.tolist(), v.facet_areas)}
+    assert lhs.keys() == facet_dict(t).keys()
+    np.testing.assert_allclose(v.volumes, t.volumes, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(v.n_faces, t.n_faces)
+
+
+def test_failed_repair_is_reported_and_update_rebuilds():
+    """A move too large for flips (a third of a spacing per axis) fails, even bisected; update
+    then rebuilds, and the result is the fresh build's."""
+    p, box = data.random_points(512, seed=2)
+    pt = PeriodicTriangulation.from_points(p, box)
+    q = p + np.random.default_rng(1).normal(scale=0.35, size=p.shape)
+    assert not pt.repair(q)
+    assert pt.last_status in ("inverted", "stuck")
+    pt = PeriodicTriangulation.from_points(p, box)
+    assert not pt.update(q)
+    assert pt.counters["rebuilds"] == 1
+    np.testing.assert_array_equal(pt.canonical_keys(), PeriodicTriangulation.from_points(q, box).canonical_keys())
+
+
+def test_engine_steps_equal_fresh_builds():
+    """The model's dynamics (a tense bilayer, N = 216) driven by the periodic engine: every step's
+    tessellation and forces are a fresh build's, and flips carry the run."""
+    p = SimParams(n=216, s0=5.5, sigma=1.0, initial="bilayer", seed=4)
+    s = initial_state(p, seed=p.seed)
+    rd = dynamics_generator(p.seed)
+    for _ in range(30):
+        s, _ = step(s, p, rd)
+    engine = PeriodicEngine(s.box)
+    for _ in range(40):
+        v = engine.tessellate(s.positions)
+        t = tessellate(s.positions, s.box)
+        np.testing.assert_allclose(v.volumes, t.volumes, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v.areas, t.areas, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(v.n_faces, t.n_faces)
+        _, wa = energy_of(v, s.types, s0=p.s0, sigma=p.sigma)
+        _, wb = energy_of(t, s.types, s0=p.s0, sigma=p.sigma)
+        fa, fb = v.gradient(*wa), t.gradient(*wb)
+        assert np.abs(fa - fb).max() <= 1e-11 * np.abs(fb).max()
+        s, _ = step(s, p, rd, engine)
+    c = engine.counters
+    assert c["handed_over"] == 0
+    assert c["repairs"] >= 0.9 * (c["steps"] - 1)
