@@ -120,3 +120,14 @@ def find_coincident(points: np.ndarray, box: np.ndarray, tol: float) -> tuple[in
     d = points[j] - points[i]
     d -= box * np.round(d / box)
     return i, j, float(np.linalg.norm(d))
+
+
+def as_weights(w, m: int, name: str) -> np.ndarray:
+    """Per-item weights of a weighted gradient as a contiguous float64 (m,) array (zeros when
+    None); ValueError naming ``name`` for another shape."""
+    if w is None:
+        return np.zeros(m)
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    if w.shape != (m,):
+        raise ValueError(f"{name} must have shape ({m},); got {w.shape}")
+    return w

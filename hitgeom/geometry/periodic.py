@@ -33,7 +33,7 @@ from . import _periodic_flips as PF
 from . import _periodic_voronoi as PV
 from ._arrays import Facets, Mesh
 from ._triangulate import FLAT_TOL, Triangulation, _grid, triangulate
-from ._validate import as_box, as_points, wrap
+from ._validate import as_box, as_points, as_weights, wrap
 from .tessellation import ZERO_AREA_TOL
 
 #: the empty-sphere test of :meth:`PeriodicTriangulation.check` counts a point as inside a
@@ -540,17 +540,9 @@ class PeriodicVoronoi:
         """
         n, f = self._n, self.n_facets
 
-        def arr(w, m, name):
-            if w is None:
-                return np.zeros(m)
-            w = np.ascontiguousarray(w, dtype=np.float64)
-            if w.shape != (m,):
-                raise ValueError(f"{name} must have shape ({m},); got {w.shape}")
-            return w
-
-        wv = arr(volume_weights, n, "volume_weights")
-        ws = arr(area_weights, n, "area_weights")
-        wf = arr(facet_weights, f, "facet_weights")
+        wv = as_weights(volume_weights, n, "volume_weights")
+        ws = as_weights(area_weights, n, "area_weights")
+        wf = as_weights(facet_weights, f, "facet_weights")
         self._require_current()
         return PV.face_gradient(self._tri, self._table, self._zero_tol, wv, ws, wf, n)
 

@@ -7,7 +7,7 @@ import numpy as np
 from . import _gradients, _moments, _rings
 from ._arrays import Facets, Mesh
 from ._triangulate import triangulate
-from ._validate import GeometryError, as_box, as_points, wrap
+from ._validate import GeometryError, as_box, as_points, as_weights, wrap
 from .sparse import SparseGradient
 
 #: Facets with area at most this times (mean spacing)^2 count as zero-area (degenerate) facets.
@@ -348,17 +348,9 @@ class Tessellation:
         """
         n, f = self.n_cells, self.n_facets
 
-        def arr(w, m, name):
-            if w is None:
-                return np.zeros(m)
-            w = np.ascontiguousarray(w, dtype=np.float64)
-            if w.shape != (m,):
-                raise ValueError(f"{name} must have shape ({m},); got {w.shape}")
-            return w
-
-        wv = arr(volume_weights, n, "volume_weights")
-        ws = arr(area_weights, n, "area_weights")
-        wf = arr(facet_weights, f, "facet_weights")
+        wv = as_weights(volume_weights, n, "volume_weights")
+        ws = as_weights(area_weights, n, "area_weights")
+        wf = as_weights(facet_weights, f, "facet_weights")
         return _gradients.weighted_gradient(self._mesh, self._facets, self._zero_tol, wv, ws, wf, n)
 
     # ------------------------------------------------------------------ tables

@@ -246,6 +246,17 @@ def _row(setup: SlideSetup, points, sigma, s0, kv, nominal, slide, tension):
 RELAX = (False, "shape", "full")
 
 
+def scan_options(registry, relax):
+    """The registries (default 41 from 0 to 1) and the relaxation ('rigid' for False, 'full' for
+    True, or 'shape' / 'full') of a slide scan; ValueError for another relaxation."""
+    registry = np.linspace(0.0, 1.0, 41) if registry is None else registry
+    registry = np.atleast_1d(np.asarray(registry, float))
+    relax = "full" if relax is True else relax
+    if relax not in RELAX:
+        raise ValueError(f"relax must be False, 'shape' or 'full'; got {relax!r}")
+    return registry, relax
+
+
 def bcc_string_scan(sigma: float = 1.0, registry=None, *, relax=False, s0: float = S0,
                     tension: str = "strip", free_string: bool = False, kv: float = 1.0,
                     n=(2, 2, 3), ftol: float = 1e-6, max_eval: int = 3000) -> pd.DataFrame:
@@ -299,13 +310,7 @@ def bcc_string_scan(sigma: float = 1.0, registry=None, *, relax=False, s0: float
         or 'full') and, when relaxed, ``max_force``, ``converged``, ``n_evaluations``.
         Energies are totals over the box.
     """
-    if registry is None:
-        registry = np.linspace(0.0, 1.0, 41)
-    registry = np.atleast_1d(np.asarray(registry, float))
-    if relax is True:
-        relax = "full"
-    if relax not in RELAX:
-        raise ValueError(f"relax must be False, 'shape' or 'full'; got {relax!r}")
+    registry, relax = scan_options(registry, relax)
     setup = bcc_string_setup(n)
     p_lat, box, l0 = setup.points, setup.box, setup.l0
     n_cells = len(p_lat)

@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from ._registry_scan import partner_registry, relax_variant, strip_energy
-from .bcc import A_CUBIC, L0, RELAX, S0, SlideSetup, bcc_bilayer
+from .bcc import A_CUBIC, L0, S0, SlideSetup, bcc_bilayer, scan_options
 from .bcc import TENSIONS  # noqa: F401  (the slides take the string's tensions)
 from .bcc import _tension_masks as _masks
 
@@ -146,13 +146,7 @@ def bcc_slide_scan(sigma: float = 0.0, registry=None, *, construction: str = "la
     >>> bool(abs(t["shared_area"].iloc[1] - 8 * PRISM_FACE) < 1e-9)
     True
     """
-    if registry is None:
-        registry = np.linspace(0.0, 1.0, 41)
-    registry = np.atleast_1d(np.asarray(registry, float))
-    if relax is True:
-        relax = "full"
-    if relax not in RELAX:
-        raise ValueError(f"relax must be False, 'shape' or 'full'; got {relax!r}")
+    registry, relax = scan_options(registry, relax)
     setup = bcc_slide_setup(construction, n)
     p_lat, box, l0 = setup.points, setup.box, setup.l0
     a_mask, b_mask = _masks(setup, tension)
