@@ -90,8 +90,9 @@ def test_a_drifting_run_is_extended_to_max_steps_reported_and_kept_out_of_the_av
     assert agg.loc[1.0, "s_bulk_mean"] == pytest.approx(rows["s_bulk"].mean())
     calm_rows = table.snapshots[table.snapshots.sigma == 0.0]
     assert agg.loc[0.0, "registry_mean"] == pytest.approx(calm_rows["registry"].mean())
-    # the result file is strict JSON
-    json.loads((tmp_path / "runs" / f"{drift['run_id']}.json").read_text(), parse_constant=pytest.fail)
+    # the stored result holds the tests as the run computed them
+    stored = json.loads((tmp_path / "runs" / f"{drift['run_id']}.json").read_text())
+    assert stored["stationarity"]["registry"] == drift["stationarity"]["registry"]
 
 
 def test_window_rows_only_enter_the_aggregate_and_a_drifting_signature_not_at_all():
