@@ -82,6 +82,10 @@ SIGNATURES: dict[str, Signature] = _table(
     Signature("interface_flatness", "1", "heterotypic contact area projected onto the smooth interface over the "
               "contact area (1 = flat)", calibrated=False),
     Signature("shape_index_excess", "1", "s_boundary - s_bulk", calibrated=False),
+    Signature("delta_z_paper", "l0", "the paper's Delta z: spread of the interface cells' z about their interface "
+              "plane z = const, mean over the two types (flat periodic bilayers only)", calibrated=False),
+    Signature("registry_paper", "1", "the paper's registry: mean 1 - d / l0, d the (x, y) distance between an interface "
+              "cell and its partner (flat periodic bilayers only)", calibrated=False),
 )
 
 #: the signatures stored for every calibration snapshot, in table order

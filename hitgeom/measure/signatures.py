@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..geometry.neighbours import demixing_of_pairs
 from .tissue import Tissue
 
 #: default detection threshold for heterotypic facet areas, in units of l0^2 (the paper leaves
@@ -179,24 +180,64 @@ def _normals_array(tissue, normals):
     return normals[["nx", "ny", "nz"]].to_numpy(float), normals[["px", "py", "pz"]].to_numpy(float)
 
 
-def orientation(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
+def _facet_plane_normals(nrm, fi, fj):
+    """The smooth interface normal at facets between cells fi and fj: the mean of the two
+    cells' local normals (both oriented types[0] -> types[1]), unit length."""
+    plane = nrm[fi] + nrm[fj]
+    return plane / np.linalg.norm(plane, axis=1, keepdims=True)
+
+
+#: the axis a cell's orientation is read along (:func:`orientation`): "long" is the
+#: eigenvector of the largest eigenvalue of the second-moment tensor, i.e. the axis of the
+#: *smallest* moment of inertia, the major axis of the equivalent ellipsoid (ours, and the one the
+#: paper's group's code writes out as the ellipsoid's a-axis, docs/paper-comparison.md); "short"
+#: the eigenvector of the smallest eigenvalue, the axis of the *largest* moment of inertia (the
+#: other reading of "the major axis of its moment of inertia tensor")
+ORIENTATION_AXES = ("long", "short")
+
+
+def orientation(tissue: Tissue, *, normals: pd.DataFrame | None = None, axis: str = "long",
+                tensors: np.ndarray | None = None) -> pd.DataFrame:
     """Long axis of every interface cell and its angle to the local interface normal.
 
-    The long axis is the eigenvector of the largest eigenvalue of the cell's gyration tensor
-    (the axis of the smallest moment of inertia). ``theta`` in [0, 90] degrees; isotropic cells
-    give p(theta) ~ sin(theta). ``nematic`` is (3 cos^2 theta - 1) / 2, whose mean is S_n;
-    ``elongation`` is sqrt(largest / smallest eigenvalue).
+    Parameters
+    ----------
+    tissue : Tissue
+    normals : pandas.DataFrame, optional
+        Its :func:`interface_normals`, if already computed.
+    axis : {"long", "short"}
+        "long" (default, the calibrated signature): the eigenvector of the largest eigenvalue
+        of the cell's second-moment tensor, i.e. the axis of the smallest moment of inertia.
+        "short": the eigenvector of the smallest eigenvalue, the axis of the largest moment of
+        inertia; for an oblate cell the two are perpendicular (:data:`ORIENTATION_AXES`).
+    tensors : (n_cells, 3, 3) float ndarray, optional
+        Second-moment tensors to read the axis from, one per row of ``tissue.cells`` (length^2);
+        default: the cells' gyration tensors (``tissue.gyration()``, volume second moments about
+        the centroid).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per interface cell: ``label, type``, the unit axis ``axis_x, axis_y, axis_z``,
+        ``theta_deg`` in [0, 90] degrees (isotropic cells give p(theta) ~ sin(theta)),
+        ``nematic`` = (3 cos^2 theta - 1) / 2, whose mean is S_n, and ``elongation`` =
+        sqrt(largest / smallest eigenvalue).
     """
+    if axis not in ORIENTATION_AXES:
+        raise ValueError(f"axis must be one of {', '.join(map(repr, ORIENTATION_AXES))}; got {axis!r}")
     flags = interface_cells(tissue)
     sel = flags["interface"].to_numpy()
     nrm, _ = _normals_array(tissue, normals)
-    w, v = np.linalg.eigh(tissue.gyration()[sel])
-    axis = v[:, :, 2]
-    c = np.abs(np.einsum("ij,ij->i", axis, nrm[sel]))
+    g = tissue.gyration() if tensors is None else np.asarray(tensors, float)
+    if g.shape != (len(tissue.cells), 3, 3):
+        raise ValueError(f"tensors must have shape ({len(tissue.cells)}, 3, 3), one per cell; got {g.shape}")
+    w, v = np.linalg.eigh(g[sel])
+    vec = v[:, :, 2] if axis == "long" else v[:, :, 0]
+    c = np.abs(np.einsum("ij,ij->i", vec, nrm[sel]))
     c = np.clip(c, 0.0, 1.0)
     return pd.DataFrame({
         "label": flags["label"].to_numpy()[sel], "type": flags["type"].to_numpy()[sel],
-        "axis_x": axis[:, 0], "axis_y": axis[:, 1], "axis_z": axis[:, 2],
+        "axis_x": vec[:, 0], "axis_y": vec[:, 1], "axis_z": vec[:, 2],
         "theta_deg": np.degrees(np.arccos(c)), "nematic": 1.5 * c**2 - 0.5,
         "elongation": np.sqrt(w[:, 2] / np.maximum(w[:, 0], 1e-300)),
     })
@@ -230,8 +271,7 @@ def interface_flatness(tissue: Tissue, *, normals: pd.DataFrame | None = None) -
     flags = interface_cells(tissue)["excluded"].to_numpy()
     keep = het & ~flags[fi] & ~flags[fj]
     nrm, _ = _normals_array(tissue, normals)
-    plane = nrm[fi[keep]] + nrm[fj[keep]]  # both oriented types[0] -> types[1]
-    plane /= np.linalg.norm(plane, axis=1, keepdims=True)
+    plane = _facet_plane_normals(nrm, fi[keep], fj[keep])
     f = tissue.facets[keep]
     a = f["area"].to_numpy(float)
     c = np.abs(np.einsum("ij,ij->i", f[["nx", "ny", "nz"]].to_numpy(float), plane))
@@ -300,7 +340,7 @@ def registry(tissue: Tissue, *, partner: str = "largest_facet",
 def heights(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFrame:
     """Signed distance of every interface cell's centre from its local interface plane (positive
     on the types[1] side): ``height`` in the tissue's unit and ``height_l0`` in units of l0.
-    Their spread per type, in units of l0, is Delta z."""
+    Their spread per type, in units of l0, is Delta z (:func:`height_spread`)."""
     flags = interface_cells(tissue)
     sel = flags["interface"].to_numpy()
     nrm, pp = _normals_array(tissue, normals)
@@ -310,15 +350,34 @@ def heights(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFr
                          "height": h, "height_l0": h / tissue.l0})
 
 
+def height_spread(height_l0, type_labels, types) -> float:
+    """Delta z: the standard deviation of the heights per type, mean over the types.
+
+    Parameters
+    ----------
+    height_l0 : (n,) float array
+        Heights of interface cells (:func:`heights`), in units of l0.
+    type_labels : (n,) str array
+        Their types.
+    types : pair of str
+        The two interface types (``tissue.types``); a type with fewer than two cells is left out.
+
+    Returns
+    -------
+    float
+        In units of l0; NaN if neither type has two cells.
+    """
+    h, t = np.asarray(height_l0, float), np.asarray(type_labels)
+    out = [np.std(h[t == ty]) for ty in types if np.count_nonzero(t == ty) > 1]
+    return float(np.mean(out)) if out else float("nan")
+
+
 def demixing(tissue: Tissue) -> pd.DataFrame:
     """Per cell demixing parameter DP_i = 2 (N_s / N_t - 1/2) over its distinct neighbours."""
     fi, fj = tissue.facet_index()
     t = tissue.cells["type"].astype(str).to_numpy()
     pairs = np.unique(np.stack([np.concatenate([fi, fj]), np.concatenate([fj, fi])], axis=1), axis=0)
-    n = len(t)
-    total = np.bincount(pairs[:, 0], minlength=n)
-    same = np.bincount(pairs[:, 0], weights=(t[pairs[:, 0]] == t[pairs[:, 1]]).astype(float), minlength=n)
     flags = interface_cells(tissue)
     return pd.DataFrame({"label": tissue.cells["label"].to_numpy(), "type": t,
-                         "demixing": 2.0 * (same / np.maximum(total, 1) - 0.5),
+                         "demixing": demixing_of_pairs(pairs[:, 0], pairs[:, 1], t, len(t)),
                          "excluded": flags["excluded"].to_numpy()})

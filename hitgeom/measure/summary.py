@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import flat_bilayer as flat
 from . import signatures as sig
 from .bootstrap import representative
 from .tissue import Tissue
@@ -54,7 +55,9 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
 
     Cell-based signatures are resampled over interface (or bulk) cells, facet-based ones over
     heterotypic facets. Each entry is ``{"value", "ci_low", "ci_high", "n"}`` with ``n`` the
-    number of cells or facets it rests on.
+    number of cells or facets it rests on. ``delta_z_paper`` and ``registry_paper`` (the paper's
+    definitions, :mod:`.flat_bilayer`) are measured on a flat periodic bilayer normal to z only;
+    on any other tissue they are NaN with n = 0, and ``_meta["paper_definitions"]`` says why.
 
     Raises
     ------
@@ -86,8 +89,7 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
     types = tissue.types
 
     def spread(hv, tv):
-        out = [np.std(hv[tv == t]) for t in types if np.count_nonzero(tv == t) > 1]
-        return float(np.mean(out)) if out else float("nan")
+        return sig.height_spread(hv, tv, types)
 
     def mean_obs(a, obs):
         return float(np.mean(a[obs])) if obs.any() else float("nan")
@@ -110,11 +112,22 @@ def summary(tissue: Tissue, *, n_boot: int = 1000, seed: int = 0, level: float =
         "shape_index_excess": _bootstrap_difference(_reliable_shape(s, "interface"), _reliable_shape(s, "bulk"),
                                                     n_boot, rng, level),
     }
+    try:  # the paper's definitions, against the global planes z = const of a flat periodic bilayer
+        planes = flat.bilayer_normals(tissue, local=normals)
+        hp = sig.heights(tissue, normals=planes)
+        rp = sig.registry(tissue, normals=planes)
+        flat_bilayer = "measured against the planes z = const"
+    except flat.NotFlatBilayer as err:
+        hp, rp, flat_bilayer = h.iloc[:0], r.iloc[:0], f"not measured: {err}"
+    res["delta_z_paper"] = _bootstrap((hp["height_l0"].to_numpy(), hp["type"].astype(str).to_numpy()), spread,
+                                      n_boot, rng, level)
+    res["registry_paper"] = _bootstrap(rp["registry"].to_numpy(), np.mean, n_boot, rng, level)
     res["_meta"] = {"types": list(types), "unit": tissue.unit, "l0": tissue.l0, "a_min_l0sq": a_min,
                     "normal_radius_l0": radius, "confidence_level": level, "n_boot": n_boot,
                     "n_cells": int(len(tissue.cells)), "n_interface_cells": int(flags["interface"].sum()),
                     "n_bulk_cells": int(flags["bulk"].sum()), "n_excluded_cells": int(flags["excluded"].sum()),
                     "exclusions": sig.exclusions(tissue), "source": tissue.source,
                     "measurement": {k: v for k, v in tissue.measurement.items() if k != "quality"},
-                    "quality": quality, "warnings": warnings}
+                    "quality": quality, "warnings": warnings,
+                    "paper_definitions": flat_bilayer}
     return res

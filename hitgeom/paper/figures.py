@@ -16,10 +16,10 @@ def _plt(path):
     return plt
 
 
-def _finish(fig, path):
+def _finish(fig, path, *, dpi: int = 110):
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=dpi)
         _plt(path).close(fig)
     return fig
 
@@ -50,6 +50,18 @@ def curves_figure(curves, signatures=("s_boundary", "s_bulk"), path=None, *, sig
     return _finish(fig, path)
 
 
+def rose_panel(ax, theta_deg, edges, reference):
+    """One rose plot on a polar axis: the fraction of angles (degrees, in [0, 90]) per bin of
+    ``edges`` (degrees) as bars, ``reference`` (probability per bin) dashed."""
+    p, _ = np.histogram(theta_deg, bins=edges)
+    p = p / max(p.sum(), 1)
+    ax.bar(np.radians(edges[:-1]), p, width=np.radians(np.diff(edges)), align="edge", alpha=0.7,
+           edgecolor="k", linewidth=0.5)
+    ax.plot(np.radians(0.5 * (edges[:-1] + edges[1:])), reference, "k--", lw=1)
+    ax.set_thetamin(0)
+    ax.set_thetamax(90)
+
+
 def rose_figure(cells, s0, sigmas, path=None, *, bins=9):
     """Rose plots of the long-axis angle theta of interface cells to the interface normal, one
     panel per sigma, against the isotropic p(theta) ~ sin(theta) (dashed; paper figure 2c)."""
@@ -62,13 +74,7 @@ def rose_figure(cells, s0, sigmas, path=None, *, bins=9):
                              subplot_kw={"projection": "polar"})
     for ax, sg in zip(axes.flat, sigmas):
         th = sel.loc[np.isclose(sel["sigma"], sg), "theta_deg"].to_numpy()
-        p, _ = np.histogram(th, bins=edges)
-        p = p / max(p.sum(), 1)
-        ax.bar(np.radians(edges[:-1]), p, width=np.radians(np.diff(edges)), align="edge", alpha=0.7,
-               edgecolor="k", linewidth=0.5)
-        ax.plot(np.radians(0.5 * (edges[:-1] + edges[1:])), ref, "k--", lw=1)
-        ax.set_thetamin(0)
-        ax.set_thetamax(90)
+        rose_panel(ax, th, edges, ref)
         ax.set_title(f"sigma = {sg:g} (n = {len(th)})", fontsize=9)
     fig.suptitle(f"long axis to the interface normal, s0 = {s0:g}; dashed: sin(theta)", fontsize=9)
     return _finish(fig, path)
