@@ -164,13 +164,35 @@ def test_restoring_sweep_grown_quick(tmp_path, capsys):
 
 @pytest.mark.parametrize("extra, message", [
     (["--grown"], "--grown belongs to 'restoring --sweep'"),
-    (["--sweep", "--n", "64"], "--n is for 'restoring --sweep --grown'"),
+    (["--sweep", "--n", "64"], "--n is for 'restoring --sweep --grown' and 'noise-floor'"),
     (["--sweep", "--grown", "--steps", "0"], "--steps must be at least 1"),
     (["--sweep", "--grown", "--n", "2"], "--n must be at least 8"),
     (["--sweep", "--max-iter", "0"], "--max-iter must be at least 1"),
     (["--sweep", "--grown", "--steps", "100", "--spacing", "60"], "do not fit in 100 steps"),
 ])
 def test_restoring_sweep_bad_options_are_refused(tmp_path, capsys, extra, message):
+    assert main(["paper", "restoring", "-o", str(tmp_path), "--no-progress"] + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_noise_floor_quick(tmp_path, capsys):
+    """``hitgeom paper noise-floor --quick``: two grown states descended and minimised at fixed
+    topology; the tables say so state by state."""
+    assert main(["paper", "noise-floor", "-o", str(tmp_path), "--quick", "--no-progress", "--max-iter", "120"]) == 0
+    s = pd.read_csv(tmp_path / "noise_floor_summary.csv")
+    assert sorted(s["sigma"]) == [0.16, 0.32] and (s["steps"] == 120).all() and s["done"].all()
+    t = pd.read_csv(tmp_path / "noise_floor_traces.csv")
+    assert t.groupby("state")["step"].max().eq(120).all()
+    r = pd.read_csv(tmp_path / "noise_floor_rounds.csv")
+    assert set(r["state"]) == set(s["state"])
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--states", "2"], "--states is for 'noise-floor'"),
+    (["--spacing", "5"], "--spacing is for 'restoring --sweep --grown'"),
+])
+def test_noise_floor_options_belong_to_it(tmp_path, capsys, extra, message):
     assert main(["paper", "restoring", "-o", str(tmp_path), "--no-progress"] + extra) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1

@@ -440,9 +440,33 @@ def hcp(outdir: Path, *, quick=False, **_) -> dict:
     return out
 
 
+def noise_floor(outdir: Path, *, quick=False, progress=False, budget_min=None, n=None, steps=None, max_iter=None,
+                states=None, **_) -> dict:
+    """The paper's minimisation (steepest descent, dt = 0.001, up to 1e6 steps) of states grown at
+    sigma = 0.16 ... 0.32, then minimisation at fixed topology
+    (:func:`hitgeom.paper.noise_floor.noise_floor_study`), resumable: ``n`` cells (default 216),
+    ``steps`` growth steps (default 40000), ``max_iter`` descent steps (default 1e6), ``states``
+    independent states per sigma (default 3), ``budget_min`` wall-clock minutes per call."""
+    from .noise_floor import noise_floor_figure, noise_floor_study
+
+    kw = ({"sigma": (0.16, 0.32), "n": 64, "n_states": 1, "steps": 200, "max_steps": 300, "chunk": 100,
+           "n_workers": 1} if quick else {})
+    for key, v in (("n", n), ("steps", steps), ("max_steps", max_iter), ("n_states", states)):
+        if v is not None:
+            kw[key] = v
+    res = noise_floor_study(outdir, max_wall_s=None if budget_min is None else 60.0 * budget_min,
+                            progress=progress, **kw)
+    out = {k: _csv(res[k], outdir / f"noise_floor_{k}.csv") for k in ("summary", "traces", "rounds", "grown")}
+    if len(res["traces"]):
+        _agg()
+        out["figure"] = _png(noise_floor_figure(res["traces"]), outdir / "noise_floor.png")
+    return out
+
+
 #: result name -> function(outdir, quick=..., table=..., progress=...)
 RESULTS = {"bilayer": bilayer, "dp-max": dp_max, "restoring": restoring, "prisms": prisms, "nine-cell": nine_cell,
-           "bcc": bcc, "bcc-constructions": bcc_constructions, "hcp": hcp, "sorting": sorting}
+           "bcc": bcc, "bcc-constructions": bcc_constructions, "hcp": hcp, "sorting": sorting,
+           "noise-floor": noise_floor}
 
 
 def reproduce(name: str, outdir, *, quick: bool = False, table=None, progress: bool = False, **options) -> dict:

@@ -82,3 +82,48 @@ def test_rigidity_transition(s0, lo, hi, n, seeds):
             assert 5.36 <= s <= 5.39
         if s0 >= 5.45:
             assert s == pytest.approx(s0, abs=1e-6)
+
+
+def test_steepest_descent_follows_the_gradient_exactly():
+    """On E = |x|^2 each step multiplies x by 1 - 2 dt: it stops at the first k with
+    2 |1 - 2 dt|^k max|x0| <= ftol, and the trace sees every step."""
+    from hitgeom.sim import steepest_descent
+
+    x0, dt, ftol = np.array([1.0, -2.0]), 0.05, 1e-6
+    seen = []
+    res = steepest_descent(lambda x: (float(x @ x), -2 * x), x0, dt=dt, ftol=ftol,
+                           callback=lambda k, e, f: seen.append(k))
+    k = int(np.ceil(np.log(ftol / (2 * 2.0)) / np.log(1 - 2 * dt)))
+    assert res.converged and res.n_iterations == k and seen == list(range(k + 1))
+    np.testing.assert_allclose(res.x, x0 * (1 - 2 * dt) ** k, rtol=1e-12)
+    with pytest.raises(ValueError, match="dt must be positive"):
+        steepest_descent(lambda x: (0.0, x), x0, dt=0.0)
+
+
+def test_steepest_descent_is_the_papers_minimiser():
+    """minimize(method="steepest") steps the Voronoi forces: one step of dt moves every point
+    by dt F."""
+    points, box = data.random_points(64, seed=5)
+    types = np.arange(64) % 2
+    _, f = energy_and_forces(points, types, box, s0=5.5, sigma=0.3)
+    res = minimize(points, types, box, s0=5.5, sigma=0.3, method="steepest", dt=0.001, max_iter=1)
+    d = res.points - points
+    d -= box * np.round(d / box)
+    np.testing.assert_allclose(d, 0.001 * f, atol=1e-12)
+    assert res.n_evaluations == 2 and not res.converged
+
+
+def test_fixed_topology_finds_a_smooth_minimum_and_says_so():
+    """A perturbed BCC solid (s0 = 5.0 < 5.31) has a smooth minimum, the lattice: one round at
+    fixed topology reaches it to 1e-9, and its triangulation is Delaunay there."""
+    points, box = data.bcc(4)
+    rng = np.random.default_rng(0)
+    q = np.mod(points + 0.02 * rng.normal(size=points.shape), box)
+    res = minimize(q, np.zeros(len(q), int), box, s0=5.0, method="fixed-topology", ftol=1e-9, max_iter=2000)
+    assert res.converged and res.max_force <= 1e-9, res.message
+    assert len(res.rounds) == 1 and res.rounds[0]["violations"] == 0 and "Delaunay" in res.message
+    d = res.points - points
+    d -= box * np.round(d / box)
+    np.testing.assert_allclose(d - d.mean(axis=0), 0.0, atol=1e-8)
+    with pytest.raises(ValueError, match="max_rounds"):
+        minimize(q, np.zeros(len(q), int), box, s0=5.0, method="fixed-topology", max_rounds=0)
