@@ -205,7 +205,7 @@ def curvature(exact, types):
     from hitgeom.measure import signatures as sig
 
     box = exact.box
-    pos = exact.positions()
+    pos = exact.positions
     het, sign, fi, fj = sig._heterotypic(exact)
     f = exact.facets[het]
     fc = f[["x", "y", "z"]].to_numpy(float)

@@ -82,7 +82,7 @@ def signature_samples(tissue: Tissue, *, names=ESTIMATE_SIGNATURES, n_boot: int 
     r = sig.registry(tissue, normals=normals)
     h = sig.heights(tissue, normals=normals)
     f = sig.heterotypic_facets(tissue, a_min=a_min)
-    codes = tissue.type_codes()
+    codes = tissue.type_codes
     row_of = pd.Series(np.arange(len(labels)), index=labels)
     fi, fj = row_of.loc[f["i"].to_numpy()].to_numpy(), row_of.loc[f["j"].to_numpy()].to_numpy()
     owner = np.where(codes[fi] == 0, fi, fj)

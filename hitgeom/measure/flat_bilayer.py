@@ -165,7 +165,7 @@ def bilayer_normals(tissue: Tissue, *, planes: pd.DataFrame | None = None, local
     """
     if planes is None:
         planes = bilayer_planes(tissue, local=local, max_tilt_deg=max_tilt_deg)
-    pos = tissue.positions()
+    pos = tissue.positions
     lz = float(tissue.box[2])
     to_plane = _wrap(planes["z"].to_numpy()[None, :] - pos[:, 2:3], lz)  # (n, 2)
     k = np.argmin(np.abs(to_plane), axis=1)

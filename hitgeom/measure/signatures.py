@@ -26,8 +26,8 @@ NORMAL_RADIUS = 2.0
 def _heterotypic(tissue: Tissue):
     """Facet mask of heterotypic facets and the orientation sign that makes their normals point
     from types[0] to types[1]."""
-    codes = tissue.type_codes()
-    fi, fj = tissue.facet_index()
+    codes = tissue.type_codes
+    fi, fj = tissue.facet_index
     het = (codes[fi] >= 0) & (codes[fj] >= 0) & (codes[fi] != codes[fj])
     sign = np.where(codes[fi] == 0, 1.0, -1.0)
     return het, sign, fi, fj
@@ -91,7 +91,7 @@ def shape_index(tissue: Tissue) -> pd.DataFrame:
     if "flag_merged" in tissue.cells.columns:
         merged = tissue.cells["flag_merged"].to_numpy(bool)
         if merged.any():
-            fi, fj = tissue.facet_index()
+            fi, fj = tissue.facet_index
             reliable[fi[merged[fj]]] = False
             reliable[fj[merged[fi]]] = False
     out["surface_reliable"] = reliable
@@ -166,7 +166,7 @@ def interface_normals(tissue: Tissue, *, radius: float = NORMAL_RADIUS) -> pd.Da
     Returns a table with ``label``, ``nx, ny, nz`` (NaN where no heterotypic facet is near),
     ``px, py, pz`` and ``n_facets``.
     """
-    nrm, pp, count = local_normals(tissue, tissue.positions(), radius=radius)
+    nrm, pp, count = local_normals(tissue, tissue.positions, radius=radius)
     return pd.DataFrame({
         "label": tissue.cells["label"].to_numpy(),
         "nx": nrm[:, 0], "ny": nrm[:, 1], "nz": nrm[:, 2],
@@ -212,7 +212,7 @@ def orientation(tissue: Tissue, *, normals: pd.DataFrame | None = None, axis: st
         inertia; for an oblate cell the two are perpendicular (:data:`ORIENTATION_AXES`).
     tensors : (n_cells, 3, 3) float ndarray, optional
         Second-moment tensors to read the axis from, one per row of ``tissue.cells`` (length^2);
-        default: the cells' gyration tensors (``tissue.gyration()``, volume second moments about
+        default: the cells' gyration tensors (``tissue.gyration_tensors``, volume second moments about
         the centroid).
 
     Returns
@@ -228,7 +228,7 @@ def orientation(tissue: Tissue, *, normals: pd.DataFrame | None = None, axis: st
     flags = interface_cells(tissue)
     sel = flags["interface"].to_numpy()
     nrm, _ = _normals_array(tissue, normals)
-    g = tissue.gyration() if tensors is None else np.asarray(tensors, float)
+    g = tissue.gyration_tensors if tensors is None else np.asarray(tensors, float)
     if g.shape != (len(tissue.cells), 3, 3):
         raise ValueError(f"tensors must have shape ({len(tissue.cells)}, 3, 3), one per cell; got {g.shape}")
     w, v = np.linalg.eigh(g[sel])
@@ -326,7 +326,7 @@ def registry(tissue: Tissue, *, partner: str = "largest_facet",
         ii, jj, a = cell[pick], other[pick], area[pick]
         ok = ~excl[ii] & ~excl[jj]
         ii, jj, a = ii[ok], jj[ok], a[ok]
-    pos = tissue.positions()
+    pos = tissue.positions
     nrm, _ = _normals_array(tissue, normals)
     d = tissue.delta(pos[ii], pos[jj])
     n = nrm[ii]
@@ -344,7 +344,7 @@ def heights(tissue: Tissue, *, normals: pd.DataFrame | None = None) -> pd.DataFr
     flags = interface_cells(tissue)
     sel = flags["interface"].to_numpy()
     nrm, pp = _normals_array(tissue, normals)
-    pos = tissue.positions()
+    pos = tissue.positions
     h = np.einsum("ij,ij->i", pos[sel] - pp[sel], nrm[sel])
     return pd.DataFrame({"label": flags["label"].to_numpy()[sel], "type": flags["type"].to_numpy()[sel],
                          "height": h, "height_l0": h / tissue.l0})
@@ -374,7 +374,7 @@ def height_spread(height_l0, type_labels, types) -> float:
 
 def demixing(tissue: Tissue) -> pd.DataFrame:
     """Per cell demixing parameter DP_i = 2 (N_s / N_t - 1/2) over its distinct neighbours."""
-    fi, fj = tissue.facet_index()
+    fi, fj = tissue.facet_index
     t = tissue.cells["type"].astype(str).to_numpy()
     pairs = np.unique(np.stack([np.concatenate([fi, fj]), np.concatenate([fj, fi])], axis=1), axis=0)
     flags = interface_cells(tissue)

@@ -106,10 +106,15 @@ class Tissue:
             d = d - self.box * np.round(d / self.box)
         return d
 
+    @property
     def positions(self) -> np.ndarray:
+        """(n_cells, 3) cell centroids ``x, y, z`` in ``unit``."""
         return self.cells[["x", "y", "z"]].to_numpy(float)
 
-    def gyration(self) -> np.ndarray:
+    @property
+    def gyration_tensors(self) -> np.ndarray:
+        """(n_cells, 3, 3) second-moment tensors per unit volume about the centroids (``unit``^2),
+        from ``gxx .. gyz``."""
         c = self.cells
         g = np.empty((len(c), 3, 3))
         for (a, b), name in {(0, 0): "gxx", (1, 1): "gyy", (2, 2): "gzz", (0, 1): "gxy",
@@ -117,11 +122,13 @@ class Tissue:
             g[:, a, b] = g[:, b, a] = c[name].to_numpy(float)
         return g
 
+    @property
     def type_codes(self) -> np.ndarray:
         """Per cell: 0 for types[0], 1 for types[1], -1 for any other type."""
         t = self.cells["type"].astype(str).to_numpy()
         return np.where(t == self.types[0], 0, np.where(t == self.types[1], 1, -1))
 
+    @property
     def facet_index(self) -> tuple[np.ndarray, np.ndarray]:
         """Row positions (in ``cells``) of every facet's two cells."""
         pos = pd.Series(np.arange(len(self.cells)), index=self.cells["label"].to_numpy())

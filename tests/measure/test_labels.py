@@ -155,7 +155,7 @@ def test_sphere_inside_gives_radial_normals_from_the_stack():
     t = measure.from_labels(labels, spacing, types=types)
     n = measure.interface_normals(t)
     inter = measure.interface_cells(t)["interface"].to_numpy()
-    pos = t.positions()[inter] - box / 2
+    pos = t.positions[inter] - box / 2
     radial = -pos / np.linalg.norm(pos, axis=1)[:, None]
     dots = np.sum(n[["nx", "ny", "nz"]].to_numpy()[inter] * radial, axis=1)
     assert inter.sum() > 30

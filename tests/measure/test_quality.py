@@ -347,7 +347,7 @@ def test_neighbours_of_merged_cells_leave_the_shape_index():
         s = measure.shape_index(t)
         flagged = t.cells["flag_merged"].to_numpy()
         assert flagged.any()
-        fi, fj = t.facet_index()
+        fi, fj = t.facet_index
         touching = np.zeros(len(s), bool)
         touching[fi[flagged[fj]]] = touching[fj[flagged[fi]]] = True
         np.testing.assert_array_equal(s["surface_reliable"].to_numpy(), ~touching)
