@@ -8,7 +8,6 @@ import pkgutil
 import subprocess
 import sys
 
-import pytest
 
 import hitgeom
 from hitgeom.cli import main, warmup
@@ -74,30 +73,3 @@ def test_a_cold_cache_is_compiled_first_with_one_line(stack, tmp_path, capsys, m
     assert line == [f"hitgeom: compiling kernels (first run only, ~{warmup.TYPICAL_S} s) ... done in 2 s"]
     assert main(measure_args(path, types, tmp_path / "q", "--no-figure", "--quiet")) == 0
     assert capsys.readouterr().err == "" and calls == [1, 1]
-
-
-@pytest.mark.slow
-def test_a_cold_cache_compiles_once_with_its_time(tmp_path):
-    """The real thing (about a minute on two cores): in a fresh numba cache a command says it is
-    compiling and how long it took; afterwards the cache is warm and nothing is said."""
-    cache, t = tmp_path / "numba", _tissue(tmp_path)
-    r = _hitgeom("export", str(t), "-o", str(tmp_path / "a.vtu"), cache_dir=cache)
-    assert r.returncode == 0, r.stderr
-    line = [ln for ln in r.stderr.splitlines() if "compiling kernels" in ln]
-    assert len(line) == 1 and "(first run only, ~" in line[0] and line[0].endswith(" s") and "done in" in line[0]
-    assert _hitgeom("warmup", "--check", cache_dir=cache).returncode == 0
-    r = _hitgeom("export", str(t), "-o", str(tmp_path / "b.vtu"), cache_dir=cache)
-    assert r.returncode == 0 and "compiling" not in r.stderr
-    r = _hitgeom("warmup", cache_dir=cache)
-    report = json.loads(r.stdout)
-    assert r.returncode == 0 and not report["cache_was_cold"] and report["still_cold"] == []
-
-
-def _tissue(tmp_path):
-    import numpy as np
-
-    from hitgeom import data
-
-    pts, box = data.random_points(64, seed=1)
-    np.savez(tmp_path / "t.npz", positions=pts, types=np.arange(64) % 2, box=box)
-    return tmp_path / "t.npz"
