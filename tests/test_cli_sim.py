@@ -71,6 +71,23 @@ def test_minimize_command(tmp_path, capsys):
     assert (out / "minimized.npz").exists() and (out / "minimized.gsd").exists()
 
 
+def test_minimize_at_fixed_topology_and_by_steepest_descent(tmp_path, capsys):
+    """A fluid (s0 = 5.8) relaxes to zero energy: at fixed topology the rounds are reported, and
+    a steepest-descent step that is too large for the tolerance stops at --max-iter (exit 1)."""
+    cfg = _config(tmp_path, s0=5.8, sigma=0.0, initial="random")
+    out = tmp_path / "fixed"
+    assert main(["minimize", str(cfg), "-o", str(out), "--method", "fixed-topology", "--ftol", "1e-8",
+                 "--no-progress"]) == 0
+    res = json.loads((out / "result.json").read_text())
+    assert res["converged"] and res["rounds"] and res["rounds"][-1]["violations"] == 0
+    assert main(["minimize", str(cfg), "-o", str(tmp_path / "sd"), "--method", "steepest", "--max-iter", "20",
+                 "--no-progress"]) == 1
+    res = json.loads((tmp_path / "sd" / "result.json").read_text())
+    assert res["n_evaluations"] == 21 and res["message"] == "reached max_iter = 20"
+    assert main(["minimize", str(cfg), "-o", str(tmp_path / "bad"), "--method", "steepest", "--dt", "0"]) == 2
+    assert "--dt must be positive" in capsys.readouterr().err
+
+
 def test_impossible_lattice_leaves_nothing(tmp_path, capsys):
     cfg = _config(tmp_path, n=100, initial="bcc")
     out = tmp_path / "run"

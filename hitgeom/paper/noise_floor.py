@@ -7,8 +7,8 @@ default) is minimised by steepest descent, x <- x + dt F (:func:`hitgeom.sim.ste
 the kinetic triangulation), until its largest force component is at most the noise floor or
 ``max_steps`` steps have been taken; the descent is checkpointed every ``chunk`` steps and
 resumes. Its end state is then minimised at fixed topology
-(``hitgeom.sim.minimize(method="fixed-topology")``): the smooth energy of its Delaunay
-triangulation, triangulation after triangulation, which reaches a minimum of E where there is a
+(``hitgeom.sim.minimize(method="fixed-topology")``: FIRE on E, then the smooth energy of the
+Delaunay triangulation it ended in, triangulation after triangulation), which reaches a minimum of E where there is a
 smooth one nearby and otherwise shows the minimum to sit on a kink of E (a triangulation comes
 back, or the next one cannot be entered without turning a tetrahedron inside out).
 

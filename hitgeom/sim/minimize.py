@@ -299,8 +299,9 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
     method : {"fire", "cg", "lbfgs", "steepest", "fixed-topology"}
         FIRE; scipy's conjugate gradient / L-BFGS-B on (energy, gradient); steepest descent with
         step ``dt`` (:func:`steepest_descent`, the paper's minimiser); or "fixed-topology":
-        L-BFGS-B then FIRE on the smooth energy of the starting state's Delaunay triangulation
-        (:class:`~hitgeom.geometry.fixed_topology.FixedTopology`). Where that minimum is not
+        FIRE on E, then rounds of L-BFGS-B and FIRE on the smooth energy of the Delaunay
+        triangulation FIRE ended in (:class:`~hitgeom.geometry.fixed_topology.FixedTopology`;
+        from a state far from a minimum its slivers would invert at the first steps). Where that minimum is not
         Delaunay (some face violates the empty-sphere condition) the minimum of E is not in this
         topology's region: the next round triangulates the minimum found and minimises again,
         up to ``max_rounds`` rounds or until a triangulation comes back (a cycle: the minimum of
@@ -405,15 +406,20 @@ def _topology_key(tess):
 
 
 def _fixed_topology(p0, t, b, model, *, ftol, max_iter, max_rounds, bar):
-    """The rounds of ``minimize(method="fixed-topology")``: per triangulation, L-BFGS-B and then
-    FIRE (whose first steps are small, where a long L-BFGS step turns a tetrahedron inside out)."""
+    """``minimize(method="fixed-topology")``: FIRE on E (to ``ftol`` or ``max_iter``), then the
+    rounds, per triangulation L-BFGS-B and then FIRE (whose first steps are small, where a long
+    L-BFGS step turns a tetrahedron inside out)."""
     from ..geometry.fixed_topology import FixedTopology
 
     if max_rounds < 1:
         raise ValueError(f"max_rounds must be at least 1; got {max_rounds}")
+    pre = VoronoiObjective(t, b, **model, progress_bar=bar)  # FIRE on E first: the rounds refine a minimum
+    first = _run("fire", pre, p0, ftol=ftol, max_iter=max_iter, polish=False, dt=None)
+    if pre.best is None:
+        raise ValueError("the starting configuration could not be tessellated")
+    x = wrap((pre.last if np.abs(pre.last[2]).max() <= ftol else pre.best)[1], b)
     fresh = VoronoiObjective(t, b, **model, kinetic=False)
-    x = p0
-    rounds, seen, n_eval = [], set(), 0
+    rounds, seen, n_eval = [], set(), pre.n_evaluations
     message = f"no Delaunay minimum within {max_rounds} rounds"
     for r in range(max_rounds):
         key = _topology_key(tessellate(x, b))
@@ -454,5 +460,6 @@ def _fixed_topology(p0, t, b, model, *, ftol, max_iter, max_rounds, bar):
         raise ValueError(f"the starting configuration could not be minimised at fixed topology: {message}")
     e, fv = fresh(x)
     fmax = float(np.abs(fv).max())
+    message = f"FIRE: {first}; then at fixed topology: {message}"
     return MinimizeResult(points=x, energy=float(e), max_force=fmax, converged=fmax <= ftol, message=message,
                           n_evaluations=n_eval + fresh.n_evaluations, method="fixed-topology", rounds=tuple(rounds))
