@@ -47,7 +47,7 @@ def test_the_fixed_topology_round_starts_from_the_descents_end(study):
     assert s["fixed_rounds"] == len(rounds) >= 1
     assert s["fixed_verdict"] in ("minimum of E", "kink: cycle", "kink: blocked", "undecided")
     assert (rounds["max_force_fixed"] > 0).all() and (rounds["violations"] >= 0).all()
-    assert s["fixed_energy_change"] <= 1e-12  # it starts where the descent ended and only goes down
+    assert s["fixed_max_force"] == pytest.approx(rounds["max_force"].iloc[-1], rel=1e-12)  # E's, at the last round's result
 
 
 def test_a_longer_descent_continues_from_the_checkpoint(study, tmp_path):
