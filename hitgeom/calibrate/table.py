@@ -68,7 +68,7 @@ def drifts(snapshots: pd.DataFrame, signature: str) -> np.ndarray:
     the averages of that signature."""
     if "drifting" not in snapshots.columns:
         return np.zeros(len(snapshots), bool)
-    names = snapshots["drifting"].fillna("").astype(str)
+    names = snapshots["drifting"].astype("string").fillna("")  # all-NaN columns read back as float
     return names.str.split().apply(lambda d: signature in d).to_numpy(bool)
 
 

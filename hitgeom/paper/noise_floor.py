@@ -134,7 +134,8 @@ def descend_state(row: dict, *, outdir, s0: float = 5.5, dt: float = PAPER_DT, m
 
 def noise_floor_study(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 216, n_states: int = 3,
                       steps: int = 40_000, dt: float = PAPER_DT, max_steps: int = PAPER_MAX_STEPS,
-                      chunk: int = 50_000, floor: float = NOISE_FLOOR, max_wall_s: float | None = None,
+                      chunk: int = 50_000, floor: float = NOISE_FLOOR, fixed_iter: int = 5000,
+                      max_wall_s: float | None = None,
                       scheduler=None, n_workers: int | None = None, progress: bool = False) -> dict:
     """The paper's steepest descent on grown states, then minimisation at fixed topology; resumable.
 
@@ -148,7 +149,7 @@ def noise_floor_study(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 2
     s0, n, n_states, steps
         Growth: preferred shape index, cells, independent states (runs) per sigma, dynamics
         steps per run (dt = 0.01).
-    dt, max_steps, chunk, floor
+    dt, max_steps, chunk, floor, fixed_iter
         As :func:`descend_state`.
     max_wall_s : float, optional
         Wall-clock budget (seconds) of this call; rerun with the same OUTDIR to continue.
@@ -172,7 +173,7 @@ def noise_floor_study(outdir, sigma=PAPER_SIGMAS, *, s0: float = 5.5, n: int = 2
     todo = [r for r in rows if not _paths(outdir, r["state"])["fixed"].exists()]
     failed = run_tasks(descend_state, todo, keys=[f"hitgeom-descend-{r['state']}" for r in todo],
                        kwargs={"outdir": str(outdir), "s0": s0, "dt": dt, "max_steps": max_steps, "chunk": chunk,
-                               "floor": floor, "deadline": deadline},
+                               "floor": floor, "fixed_iter": fixed_iter, "deadline": deadline},
                        scheduler=scheduler, n_workers=n_workers, progress=progress, desc="descend", unit="state",
                        total=len(rows))
     if failed:

@@ -450,7 +450,7 @@ def noise_floor(outdir: Path, *, quick=False, progress=False, budget_min=None, n
     from .noise_floor import noise_floor_figure, noise_floor_study
 
     kw = ({"sigma": (0.16, 0.32), "n": 64, "n_states": 1, "steps": 200, "max_steps": 300, "chunk": 100,
-           "n_workers": 1} if quick else {})
+           "fixed_iter": 200, "n_workers": 1} if quick else {})
     for key, v in (("n", n), ("steps", steps), ("max_steps", max_iter), ("n_states", states)):
         if v is not None:
             kw[key] = v

@@ -12,7 +12,7 @@ from hitgeom.sim import VoronoiObjective, energy_and_forces, steepest_descent
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("floor")
-    kw = {"sigma": (0.2,), "n": 64, "n_states": 1, "steps": 200, "chunk": 100, "n_workers": 1}
+    kw = {"sigma": (0.2,), "n": 64, "n_states": 1, "steps": 200, "chunk": 100, "fixed_iter": 300, "n_workers": 1}
     first = NF.noise_floor_study(out, max_steps=250, **kw)
     again = NF.noise_floor_study(out, max_steps=250, **kw)  # done: nothing is recomputed
     return out, kw, first, again
