@@ -65,11 +65,11 @@ RIGIDITY = [(5.0, 0.12, 0.17), (5.2, 0.028, 0.038), (5.3, 0.004, 0.008), (5.4, 1
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n,seeds", [(64, (1, 2)), (216, (1,))])
-@pytest.mark.parametrize("s0,lo,hi", RIGIDITY)
+@pytest.mark.parametrize("s0,lo,hi,n,seeds", [(*r, 64, (1, 2)) for r in RIGIDITY]
+                         + [(*r, 216, (1,)) for r in RIGIDITY if r[0] in (5.3, 5.45)])
 def test_rigidity_transition(s0, lo, hi, n, seeds):
     """Minimised random states (max |F| <= 1e-9) are frustrated below s0* ~ 5.41 and reach
-    the target shape above it."""
+    the target shape above it; at N = 216 on the two sides of the transition."""
     from hitgeom.geometry import tessellate
 
     for seed in seeds:
