@@ -12,7 +12,7 @@ same process, with ``--freud-threads`` threads (0: freud's default, all cores). 
 one thread.
 
 ``--modes periodic`` (not in the default modes) times the periodic triangulation of the originals
-(``hitgeom.geometry.periodic.PeriodicEngine``, experimental, not used by the simulator): its
+(``hitgeom.geometry.periodic.PeriodicEngine``, ``SimParams(engine="periodic")``): its
 "full rebuilds" are fresh builds after a failed flip repair, "local rebuilds" the moves it split
 in halves. ``--passes`` then also prints, per size, the median time of each of its passes on the
 final state of the timed steps (ms).
@@ -104,10 +104,8 @@ def _counters(engine):
     if engine is None:
         return None
     c = engine.counters
-    if "full_rebuilds" in c:
-        return c
-    bisected = engine.tri.counters["bisections"] if engine.tri is not None else 0
-    return {"full_rebuilds": c["rebuilds"], "local_rebuilds": bisected, "flips": c["flips"], "unfolded": 0}
+    return {"full_rebuilds": c["full_rebuilds"], "local_rebuilds": c["local_rebuilds"], "flips": c["flips"],
+            "unfolded": c.get("unfolded", 0)}
 
 
 def _periodic_passes(engine, s, p, repeats=30):

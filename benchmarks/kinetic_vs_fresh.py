@@ -1,9 +1,9 @@
 """The kinetic engine against fresh builds, step after step, at any size and state.
 
 Usage: python benchmarks/kinetic_vs_fresh.py [--n 512] [--warmup 1500] [--steps 300] [--permuted]
-       [--engine kinetic]
+       [--engine kinetic] [--sigma 1] [--dt 0.01]
 
-A fluid bilayer (s0 = 5.5, sigma = 1) is run ``--warmup`` steps with the kinetic engine; then, for
+A fluid bilayer (s0 = 5.5, sigma = 1, dt = 0.01 unless given) is run ``--warmup`` steps with the kinetic engine; then, for
 ``--steps`` steps, the kinetic tessellation of each state is compared with a fresh build of the
 same points: face counts, volumes and areas (rtol 1e-11) and forces (largest difference over the
 largest force). Prints the steps that differ, the force differences and the engine's counters
@@ -12,7 +12,7 @@ warm-ups that are too slow for them. With ``--permuted`` a fresh build of the sa
 random order is compared with the fresh build too: the spread of the forces between two exact
 builds (the order of the sums), against which the kinetic engine's differences are to be read.
 ``--engine periodic`` compares the periodic triangulation of the originals instead
-(``hitgeom.geometry.periodic.PeriodicEngine``, experimental; the warm-up still runs the kinetic
+(``hitgeom.geometry.periodic.PeriodicEngine``, ``SimParams(engine="periodic")``; the warm-up still runs the kinetic
 engine, so both start from the same state).
 """
 
@@ -30,6 +30,8 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--permuted", action="store_true")
     ap.add_argument("--engine", choices=["kinetic", "periodic"], default="kinetic")
+    ap.add_argument("--sigma", type=float, default=1.0)
+    ap.add_argument("--dt", type=float, default=0.01)
     args = ap.parse_args(argv)
 
     from hitgeom.geometry import tessellate
@@ -37,7 +39,7 @@ def main(argv=None):
     from hitgeom.geometry.periodic import PeriodicEngine
     from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
 
-    p = SimParams(n=args.n, s0=5.5, sigma=1.0, initial="bilayer", seed=1)
+    p = SimParams(n=args.n, s0=5.5, sigma=args.sigma, dt=args.dt, initial="bilayer", seed=1)
     s = initial_state(p, seed=p.seed)
     rd = dynamics_generator(p.seed)
     types, box = s.types, s.box
@@ -75,7 +77,7 @@ def main(argv=None):
             print(f"two fresh builds (points in another order): force difference max {max(rel_fresh):.1e}, "
                   f"median {np.median(rel_fresh):.1e} of the largest force")
         # each loop calls the engine twice (the comparison, then the step on the same points)
-        print(f"engine calls {c['steps']}: repaired by flips {c['repairs']}, rebuilt {c['rebuilds']} (the first "
+        print(f"engine calls {c['steps']}: repaired by flips {c['repairs']}, rebuilt {c['full_rebuilds']} (the first "
               f"build included), handed over {c['handed_over']}; flips per step {c['flips'] / args.steps:.0f}; "
               f"why repairs gave up: {kt.reasons or 'never'}")
         return

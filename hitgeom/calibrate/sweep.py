@@ -23,6 +23,15 @@ def pending_runs(campaign: Campaign, outdir) -> list:
     return [spec for spec in campaign.runs() if not result_path(outdir, spec).exists()]
 
 
+#: [simulation] keys that choose how, not what, is computed: a campaign may change them between
+#: resumes (the engines give the same tessellation after every step; each run records its own)
+IMPLEMENTATION_KEYS = ("engine",)
+
+
+def _model(table):
+    return {k: v for k, v in table.items() if k not in IMPLEMENTATION_KEYS} if isinstance(table, dict) else table
+
+
 def _check_campaign(campaign: Campaign, outdir: Path) -> None:
     """A table directory belongs to one campaign protocol: refuse to mix in another."""
     stored = outdir / "campaign.json"
@@ -33,7 +42,7 @@ def _check_campaign(campaign: Campaign, outdir: Path) -> None:
             old = Campaign.from_dict(old).to_dict()
         except ValueError:
             pass
-        same = {k: old.get(k) == mine[k] for k in ("protocol", "simulation")}
+        same = {k: _model(old.get(k)) == _model(mine[k]) for k in ("protocol", "simulation")}
         if not all(same.values()):
             what = ", ".join(k for k, v in same.items() if not v)
             raise ValueError(f"{outdir} holds runs of a campaign with another [{what}]; use a new output "

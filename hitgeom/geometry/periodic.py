@@ -34,6 +34,7 @@ from . import _periodic_voronoi as PV
 from ._arrays import Facets, Mesh
 from ._triangulate import FLAT_TOL, Triangulation, _grid, triangulate
 from ._validate import as_box, as_points, as_weights, wrap
+from .neighbours import neighbour_csr
 from .tessellation import ZERO_AREA_TOL
 
 #: the empty-sphere test of :meth:`PeriodicTriangulation.check` counts a point as inside a
@@ -465,6 +466,7 @@ class PeriodicVoronoi:
         self.facet_centroids = _readonly(cen)
         self.facet_normals = _readonly(nrm)
         self._moments = None
+        self._neighbors = None
 
     @property
     def points(self) -> np.ndarray:
@@ -489,6 +491,28 @@ class PeriodicVoronoi:
     @property
     def shape_indices(self) -> np.ndarray:
         return self.areas / self.volumes ** (2.0 / 3.0)
+
+    @property
+    def neighbor_offsets(self) -> np.ndarray:
+        """(N + 1,) offsets into :attr:`neighbor_indices` (CSR), as :class:`Tessellation`'s."""
+        return self._neighbor_csr()[0]
+
+    @property
+    def neighbor_indices(self) -> np.ndarray:
+        """Distinct neighbours of every cell through facets of non-zero area, sorted, in CSR form."""
+        return self._neighbor_csr()[1]
+
+    def _neighbor_csr(self):
+        if self._neighbors is None:
+            off, ind = neighbour_csr(self.facet_pairs, self.facet_zero_area, self._n)
+            self._neighbors = (_readonly(off), _readonly(ind))
+        return self._neighbors
+
+    @property
+    def diagnostics(self) -> dict:
+        """How it was built, in the keys of :attr:`Tessellation.diagnostics` that apply:
+        ``method`` ("periodic") and ``n_tetrahedra``."""
+        return {"method": "periodic", "n_tetrahedra": int(self._tri[-1])}
 
     def _cell_moments(self):
         """Centroids and gyration tensors, from the facet rings (walked on first use: dynamics
@@ -556,8 +580,8 @@ class PeriodicVoronoi:
 
 
 class PeriodicEngine:
-    """An engine for :func:`hitgeom.sim.step` on the periodic triangulation (experimental: the
-    simulator does not use it yet; benchmarks and tests pass it in by hand).
+    """An engine for :func:`hitgeom.sim.step` on the periodic triangulation: what a run with
+    ``SimParams(engine="periodic")`` steps with.
 
     ``tessellate(points)`` returns the :class:`PeriodicVoronoi` of the points from the kept
     triangulation, repaired by flips or, where they fail, rebuilt (:meth:`PeriodicTriangulation.update`),
@@ -574,44 +598,73 @@ class PeriodicEngine:
     tri : PeriodicTriangulation or None
         The kept triangulation (None before the first call, or once handed over).
     counters : dict
-        ``steps``, ``repairs`` (steps mended by flips), ``rebuilds`` (fresh builds, the first
-        one included), ``handed_over`` (steps done by the image-shell engine) and ``flips``.
+        ``steps``, ``repairs`` (steps mended by flips), ``full_rebuilds`` (fresh builds, the
+        first one included, the image-shell engine's once handed over), ``local_rebuilds``
+        (regions re-triangulated by bisection of a move), ``handed_over`` (steps done by the
+        image-shell engine) and ``flips``: the keys :class:`hitgeom.sim.Simulation` logs, as
+        for :class:`~hitgeom.geometry.kinetic.KineticTriangulation`.
     reasons : dict
         Why repairs failed (``inverted``, ``stuck``, ``capacity``: see
         :meth:`PeriodicTriangulation.repair`), counted per failed step.
+    last_flips : int
+        Flips of the last call.
     """
 
     def __init__(self, box):
         self.box = as_box(box)
         self.tri = None
         self._fallback = None
-        self.counters = {"steps": 0, "repairs": 0, "rebuilds": 0, "handed_over": 0, "flips": 0}
+        self.counters = {"steps": 0, "repairs": 0, "full_rebuilds": 0, "local_rebuilds": 0, "handed_over": 0,
+                         "flips": 0}
         self.reasons = {}
+        self.last_flips = 0
         self._flips_before = 0
+        self._bisections_before = 0
+
+    def reset(self) -> None:
+        """Forget the kept triangulation: the next call builds afresh, so what follows depends
+        only on the points from here on (as :meth:`KineticTriangulation.reset`; a run resets at
+        every checkpoint, which keeps a resumed run bit for bit the same)."""
+        self.tri = None
+        if self._fallback is not None:
+            self._fallback.reset()
 
     def tessellate(self, points, *, gradients: bool = False):
         """The Voronoi tessellation of ``points`` (:class:`PeriodicVoronoi`, or a
         :class:`~hitgeom.geometry.Tessellation` once handed over). ``gradients`` is accepted for
         the kinetic engine's signature; the periodic tessellation computes its gradient on call."""
         self.counters["steps"] += 1
+        self.last_flips = 0
         if self._fallback is not None:
-            self.counters["handed_over"] += 1
-            return self._fallback.tessellate(points, gradients=gradients)
+            return self._handed_over(points, gradients)
         if self.tri is not None and self.tri.n_points == len(points):
             ok = self.tri.repair(points)
-            self.counters["flips"] += self.tri.counters["flips"] - self._flips_before
+            self.last_flips = self.tri.counters["flips"] - self._flips_before
+            self.counters["flips"] += self.last_flips
             self._flips_before = self.tri.counters["flips"]
+            self.counters["local_rebuilds"] += self.tri.counters["bisections"] - self._bisections_before
+            self._bisections_before = self.tri.counters["bisections"]
             if ok:
                 self.counters["repairs"] += 1
                 return self.tri.voronoi()
             self.reasons[self.tri.last_status] = self.reasons.get(self.tri.last_status, 0) + 1
         self.tri = PeriodicTriangulation.from_points(points, self.box)
-        self._flips_before = 0
-        self.counters["rebuilds"] += 1
+        self._flips_before = self._bisections_before = 0
         if self.tri is None:
             from .kinetic import KineticTriangulation
 
             self._fallback = KineticTriangulation(self.box)
-            self.counters["handed_over"] += 1
-            return self._fallback.tessellate(points, gradients=gradients)
+            return self._handed_over(points, gradients)
+        self.counters["full_rebuilds"] += 1
         return self.tri.voronoi()
+
+    def _handed_over(self, points, gradients):
+        fb = self._fallback
+        before = fb.counters["full_rebuilds"], fb.counters["local_rebuilds"]
+        tess = fb.tessellate(points, gradients=gradients)
+        self.counters["handed_over"] += 1
+        self.counters["full_rebuilds"] += fb.counters["full_rebuilds"] - before[0]
+        self.counters["local_rebuilds"] += fb.counters["local_rebuilds"] - before[1]
+        self.last_flips = fb.last_flips
+        self.counters["flips"] += fb.last_flips
+        return tess

@@ -8,6 +8,7 @@ from . import _gradients, _moments, _rings
 from ._arrays import Facets, Mesh
 from ._triangulate import triangulate
 from ._validate import GeometryError, as_box, as_points, as_weights, wrap
+from .neighbours import neighbour_csr
 from .sparse import SparseGradient
 
 #: Facets with area at most this times (mean spacing)^2 count as zero-area (degenerate) facets.
@@ -193,15 +194,8 @@ class Tessellation:
 
     def _neighbor_csr(self):
         if self._neighbors is None:
-            keep = ~self.facet_zero_area
-            i, j = self._facet_pairs[keep, 0], self._facet_pairs[keep, 1]
-            rows = np.concatenate([i, j])
-            cols = np.concatenate([j, i])
-            key = np.unique(rows * self.n_cells + cols)
-            rows, cols = np.divmod(key, self.n_cells)
-            offsets = np.zeros(self.n_cells + 1, dtype=np.int64)
-            np.add.at(offsets, rows + 1, 1)
-            self._neighbors = (_readonly(np.cumsum(offsets)), _readonly(cols))
+            off, ind = neighbour_csr(self._facet_pairs, self.facet_zero_area, self.n_cells)
+            self._neighbors = (_readonly(off), _readonly(ind))
         return self._neighbors
 
     @property

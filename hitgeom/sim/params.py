@@ -10,6 +10,8 @@ from .._toml import read_toml
 
 INITIAL_STATES = ("bilayer", "random", "bcc", "fcc", "hexagonal_prisms", "hcp")
 TYPE_RULES = ("default", "random", "slab", "sphere")
+#: the kept triangulations a kinetic run can use (SimParams.engine)
+ENGINES = ("kinetic", "periodic")
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,14 @@ class SimParams:
         rebuilding it (the default: 2-2.5x faster per step at N = 512-32768, see
         docs/performance.md); the forces are those of a fresh build to ~1e-12. It is rebuilt at
         every checkpoint, so a resumed run stays bit for bit the same. False rebuilds every step.
+    engine : {"kinetic", "periodic"}
+        Which kept triangulation ``kinetic`` runs on: "kinetic", the Delaunay triangulation of
+        the points and an image shell (:class:`~hitgeom.geometry.kinetic.KineticTriangulation`),
+        or "periodic", the periodic triangulation of the points alone
+        (:class:`~hitgeom.geometry.periodic.PeriodicEngine`; ~1.6x faster per step at N = 512,
+        docs/performance.md). Both give a fresh build's tessellation after every step, so a
+        campaign may switch between resumes (:mod:`hitgeom.calibrate.sweep`); a run that did is
+        no longer bit for bit an uninterrupted one.
     """
 
     n: int = 512
@@ -72,6 +82,7 @@ class SimParams:
     checkpoint_every: int = 1000
     interactions: bool = True
     kinetic: bool = True
+    engine: str = "kinetic"
 
     def __post_init__(self):
         def fail(msg):
@@ -111,6 +122,8 @@ class SimParams:
         for name in ("interactions", "kinetic"):
             if not isinstance(getattr(self, name), bool):
                 fail(f"{name} must be true or false; got {getattr(self, name)!r}")
+        if self.engine not in ENGINES:
+            fail(f"engine must be one of {', '.join(map(repr, ENGINES))}; got {self.engine!r}")
 
     # ------------------------------------------------------------------ files
     @classmethod

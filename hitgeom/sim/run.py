@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -76,12 +77,16 @@ class Simulation:
             if not ckpt.exists():
                 raise FileNotFoundError(f"{self.outdir} holds no checkpoint to resume from")
             stored = SimParams.from_toml(self.outdir / "params.toml")
-            if params is not None and params.to_dict() != stored.to_dict():
-                diff = [k for k, v in params.to_dict().items() if stored.to_dict()[k] != v]
-                raise ValueError(
-                    f"the run in {self.outdir} was started with other parameters ({', '.join(diff)}); "
-                    "resume it with its own params.toml or start a new run elsewhere"
-                )
+            if params is not None:
+                diff = [k for k, v in params.to_dict().items() if stored.to_dict()[k] != v and k != "engine"]
+                if diff:
+                    raise ValueError(
+                        f"the run in {self.outdir} was started with other parameters ({', '.join(diff)}); "
+                        "resume it with its own params.toml or start a new run elsewhere"
+                    )
+                if params.engine != stored.engine:  # the same tessellations: a run may change engines
+                    stored = replace(stored, engine=params.engine)
+                    write_text_atomic(self.outdir / "params.toml", stored.to_toml())
             self.params = stored
             self._load(ckpt)
         else:
@@ -175,7 +180,11 @@ class Simulation:
         t0 = time.perf_counter()
         wall0 = self.counters["wall_time_s"]
         engine = None
-        if p.kinetic:
+        if p.kinetic and p.engine == "periodic":
+            from ..geometry.periodic import PeriodicEngine
+
+            engine = PeriodicEngine(self.state.box)
+        elif p.kinetic:
             from ..geometry.kinetic import KineticTriangulation
 
             engine = KineticTriangulation(self.state.box)
@@ -197,7 +206,7 @@ class Simulation:
                     self.counters["full_rebuilds"] = self.counters.get("full_rebuilds", 0) + 1
                 if info.tessellation is not None:
                     self.counters["retessellations"] += 1
-                    if info.tessellation.diagnostics["method"] != "bowyer-watson":
+                    if info.tessellation.diagnostics["method"].startswith("qhull"):
                         self.counters["qhull_fallbacks"] += 1
                 self.counters["wall_time_s"] = wall0 + time.perf_counter() - t0
                 if self._due(p.log_every, s):

@@ -88,10 +88,15 @@ def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_pa
     fig = calibration_figure(table, out / "curves.png")
     assert (out / "curves.png").exists()
     _check_calibration_figure(fig, table)
-    # another protocol may not be mixed into the same directory
+    # another protocol may not be mixed into the same directory; another engine may
     other = Campaign.from_dict({**TINY, "protocol": {**TINY["protocol"], "snapshots": 4}})
     with pytest.raises(ValueError, match="another \\[protocol\\]"):
         calibrate(other, out, progress=False)
+    engine = Campaign.from_dict({**TINY, "simulation": {**TINY.get("simulation", {}), "engine": "periodic"}})
+    pd.testing.assert_frame_equal(calibrate(engine, out, n_workers=1, progress=False).snapshots, table.snapshots)
+    model = Campaign.from_dict({**TINY, "simulation": {**TINY.get("simulation", {}), "dt": 0.005}})
+    with pytest.raises(ValueError, match="another \\[simulation\\]"):
+        calibrate(model, out, progress=False)
 
 
 def _check_calibration_figure(fig, table):

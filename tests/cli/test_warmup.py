@@ -35,8 +35,8 @@ def test_every_kernel_is_cached_and_the_warmup_covers_them():
         if disp.targetoptions.get("inline", "never") == "never" and module not in warmup.MODULES:
             outside.add(module)
     assert uncached == []
-    # reached only by rare repairs, or (the periodic triangulation) not yet used by the
-    # simulator: compiled when needed
+    # reached only by rare repairs, or (the periodic triangulation) only by runs with
+    # engine = "periodic": compiled when needed
     assert outside <= {"hitgeom.geometry._local", "hitgeom.geometry._periodic_build",
                        "hitgeom.geometry._periodic_voronoi", "hitgeom.geometry._periodic_flips"}
 

@@ -61,6 +61,25 @@ def test_resume_refuses_other_parameters(tmp_path):
         Simulation(P.replace(sigma=2.0), tmp_path, resume=True, progress=False)
 
 
+def test_the_periodic_engine_runs_the_same_trajectory_and_may_take_over_on_resume(tmp_path):
+    """engine = "periodic" gives the kinetic engine's run to rounding (the same tessellation
+    after every step); a run may be resumed with the other engine (only the engine may differ),
+    and its params.toml then names the engine it goes on with."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    Simulation(P, a, progress=False).run()
+    sim = Simulation(P.replace(engine="periodic"), b, progress=False)
+    sim.run(until=20)
+    assert sim.counters["full_rebuilds"] == 2  # the first build, and the reset at the checkpoint of step 10
+    resumed = Simulation(P, b, resume=True, progress=False)
+    assert resumed.params.engine == "kinetic" and "engine = \"kinetic\"" in (b / "params.toml").read_text()
+    resumed.run()
+    fa, fb = _final(a), _final(b)
+    np.testing.assert_allclose(fb["positions"], fa["positions"], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(fb["images"], fa["images"])
+    with pytest.raises(ValueError, match="engine must be one of"):
+        P.replace(engine="qhull")
+
+
 def test_resume_needs_a_checkpoint(tmp_path):
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         Simulation(None, tmp_path, resume=True, progress=False)
