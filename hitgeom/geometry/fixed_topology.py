@@ -110,6 +110,21 @@ class FixedTopology:
                                 "the reference state for its triangulation (start a new FixedTopology there)")
         return tess
 
+    def flattest(self, points) -> float:
+        """How flat the flattest tetrahedron of the kept triangulation is at ``points``.
+
+        Returns
+        -------
+        float
+            The smallest 6 |volume| / e^3 over the tetrahedra, e the longest edge from the
+            first vertex (a regular tetrahedron: 0.71 ... 1); below ~1e-6 a tetrahedron is a
+            sliver about to turn inside out, four centres on one circle: a degenerate Voronoi
+            vertex, where E has a kink.
+        """
+        _, P = self._extended(points)
+        _, _, D, E = _simplex.circumcentres(P, self.triangulation.S)
+        return float(np.min(np.abs(D) / E**3))
+
     def violations(self, points, *, rtol: float = DELAUNAY_RTOL) -> int:
         """Faces of the kept triangulation that are not Delaunay at ``points``.
 

@@ -32,6 +32,9 @@ PAPER_DT = 0.001
 PAPER_MAX_STEPS = 1_000_000
 #: steps between two records of the descent's trace
 TRACE_EVERY = 1000
+#: facets smaller than this (l0^2) count as vanishing: a state whose minimum sits where they
+#: reach zero area is on a kink of E (the gradient of an area jumps as its facet disappears)
+SMALL_FACET = 1e-6
 #: force tolerance of the fixed-topology minimisation (energy per l0): far below the noise
 #: floor, so that a state it reaches is a minimum of E beyond doubt
 FIXED_FTOL = 1e-8
@@ -47,6 +50,18 @@ def _forces_record(step, energy, f, n_cells, floor):
     return {"step": int(step), "energy_per_cell": float(energy) / n_cells, "max_force": float(np.abs(f).max()),
             "rms_force": float(np.sqrt(np.mean(fn**2))),
             "n_above_floor": int((np.abs(f.reshape(n_cells, 3)).max(axis=1) > floor).sum())}
+
+
+def small_facets(points, types, box, *, below: float = SMALL_FACET) -> tuple[int, int]:
+    """How many facets of the tessellation of ``points`` have an area below ``below`` (l0^2, l0
+    the box's mean cell volume^(1/3)), and how many of those are heterotypic."""
+    from ..geometry import tessellate
+
+    t = tessellate(np.asarray(points, float), box)
+    l0 = float(np.prod(box) / len(types)) ** (1.0 / 3.0)
+    small = t.facet_areas < below * l0**2
+    het = types[t.facet_pairs[:, 0]] != types[t.facet_pairs[:, 1]]
+    return int(small.sum()), int((small & het).sum())
 
 
 def descend_state(row: dict, *, outdir, s0: float = 5.5, dt: float = PAPER_DT, max_steps: int = PAPER_MAX_STEPS,
@@ -124,7 +139,11 @@ def descend_state(row: dict, *, outdir, s0: float = 5.5, dt: float = PAPER_DT, m
     move = res.points - x
     move -= box * np.round(move / box)
     e0 = trace[-1]["energy_per_cell"]
+    n_small, n_small_het = small_facets(x, types, box)
+    m_small, m_small_het = small_facets(res.points, types, box)
     out = {"state": row["state"], "sigma": sigma, "message": res.message, "converged": bool(res.converged),
+           "small_facets_descent": n_small, "small_heterotypic_descent": n_small_het,
+           "small_facets_fixed": m_small, "small_heterotypic_fixed": m_small_het,
            "max_force": res.max_force, "energy_per_cell": res.energy_per_cell,
            "energy_change_per_cell": res.energy_per_cell - e0, "max_displacement": float(np.abs(move).max()),
            "n_evaluations": res.n_evaluations, "wall_s": time.perf_counter() - t0, "rounds": list(res.rounds)}
@@ -195,7 +214,12 @@ def noise_floor_tables(outdir, grown: pd.DataFrame, *, floor: float = NOISE_FLOO
         recorded step with max |F| <= 1e-3; NaN if none); the fixed topology's ``fixed_rounds``,
         ``fixed_verdict`` ("minimum of E"; "kink: cycle", a triangulation came back; "kink:
         blocked", no step possible into the next one; "undecided" after the most rounds; "open"
-        before it ran),
+        before it ran), ``fixed_flattest`` (the flattest tetrahedron where the first round began,
+        :meth:`hitgeom.geometry.fixed_topology.FixedTopology.flattest`: ~1e-7 and below, a
+        sliver, the state on a degenerate vertex), ``small_facets_descent`` /
+        ``small_heterotypic_descent`` and ``small_facets_fixed`` / ``small_heterotypic_fixed``
+        (facets below :data:`SMALL_FACET` l0^2, and the heterotypic ones among them, at the
+        descent's end and at the fixed-topology result; :func:`small_facets`),
         ``fixed_max_force`` (E's largest force component at its result), ``fixed_energy_change``
         (per cell, from the descent's end) and ``fixed_max_displacement`` (l0); ``done``.
         ``traces`` and ``rounds``: the records behind it.
@@ -215,14 +239,18 @@ def noise_floor_tables(outdir, grown: pd.DataFrame, *, floor: float = NOISE_FLOO
                "rms_force": last["rms_force"], "n_above_floor": int(last["n_above_floor"]),
                "energy_per_cell": last["energy_per_cell"], "min_max_force": float(tr["max_force"].min()),
                "step_below_1e-3": float(below.iloc[0]) if len(below) else float("nan"),
-               "fixed_rounds": 0, "fixed_verdict": "open", "fixed_max_force": float("nan"),
+               "fixed_rounds": 0, "fixed_verdict": "open", "fixed_flattest": float("nan"),
+               "fixed_max_force": float("nan"),
                "fixed_energy_change": float("nan"), "fixed_max_displacement": float("nan"), "done": False}
         if paths["fixed"].exists():
             fx = json.loads(paths["fixed"].read_text())
             msg, last = fx["message"], fx["rounds"][-1]
             verdict = ("minimum of E" if last["converged"] and last["violations"] == 0 else
                        "kink: cycle" if "cycle" in msg else "undecided" if "within" in msg else "kink: blocked")
-            row.update(fixed_rounds=len(fx["rounds"]), fixed_verdict=verdict, fixed_max_force=fx["max_force"],
+            row.update(fixed_rounds=len(fx["rounds"]), fixed_verdict=verdict,
+                       fixed_flattest=fx["rounds"][0].get("flattest", float("nan")), fixed_max_force=fx["max_force"],
+                       **{k: fx.get(k, -1) for k in ("small_facets_descent", "small_heterotypic_descent",
+                                                     "small_facets_fixed", "small_heterotypic_fixed")},
                        fixed_energy_change=fx["energy_change_per_cell"],
                        fixed_max_displacement=fx["max_displacement"], done=True)
             rounds += [{"state": r["state"], "sigma": r["sigma"], **k} for k in fx["rounds"]]

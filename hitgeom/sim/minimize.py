@@ -336,6 +336,7 @@ def minimize(points, types, box, *, s0: float, sigma: float = 0.0, kv: float = 1
         tessellation) at the final points, for every method. For "fixed-topology" ``rounds``
         holds per round: ``round``, ``energy``, ``max_force_fixed`` (the fixed triangulation's
         force at its minimum), ``max_force`` (E's there), ``violations`` (faces not Delaunay),
+        ``converged``, ``flattest`` (:meth:`FixedTopology.flattest` where the round began),
         ``n_evaluations`` and ``message``.
     """
     if method not in METHODS:
@@ -432,6 +433,7 @@ def _fixed_topology(p0, t, b, model, *, ftol, max_iter, max_rounds, bar):
         except GeometryError as exc:
             message = f"round {r}: stopped: {exc}"
             break
+        flat = engine.flattest(x)
         obj = VoronoiObjective(t, b, **model, engine=engine, progress_bar=bar)
         why = _run("lbfgs", obj, x, ftol=ftol, max_iter=max_iter, polish=True, dt=None)
         if obj.best is not None and np.abs(obj.best[2]).max() > ftol:
@@ -447,6 +449,7 @@ def _fixed_topology(p0, t, b, model, *, ftol, max_iter, max_rounds, bar):
         _, fv = fresh(xr)
         rounds.append({"round": r, "energy": float(e), "max_force_fixed": float(np.abs(ff).max()),
                        "max_force": float(np.abs(fv).max()), "violations": v, "converged": done,
+                       "flattest": flat,
                        "n_evaluations": obj.n_evaluations, "message": why})
         moved = not np.array_equal(xr, x)
         x = xr

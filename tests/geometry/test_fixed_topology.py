@@ -73,3 +73,26 @@ def test_a_move_that_inverts_a_tetrahedron_is_refused(poisson):
         ft.tessellate(q)
     with pytest.raises(ValueError, match="shape"):
         ft.tessellate(points[:10])
+
+
+def test_flattest_is_the_smallest_relative_volume(poisson):
+    """min over the kept tetrahedra of 6 |V| / e^3 (e: the longest edge from the first vertex),
+    recomputed here from the triangulation's arrays, at the reference and after a move."""
+    points, box, _ = poisson
+    ft = FixedTopology(points, box)
+    tri = ft.triangulation
+
+    def direct(q):
+        x = ft._follow(q)
+        P = x[tri.idx] + tri.shifts * box
+        p0 = P[tri.S[:, 0]]
+        d = P[tri.S[:, 1:]] - p0[:, None, :]
+        six_v = np.abs(np.linalg.det(d))
+        e = np.linalg.norm(d, axis=2).max(axis=1)
+        return float(np.min(six_v / e**3))
+
+    assert ft.flattest(points) == pytest.approx(direct(points), rel=1e-10)
+    assert 0 < ft.flattest(points) < 1
+    q = moved_off_delaunay(ft, points, box)
+    assert ft.flattest(q) == pytest.approx(direct(q), rel=1e-10)
+

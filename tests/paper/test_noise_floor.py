@@ -71,3 +71,20 @@ def test_figure_draws_every_trace(study):
         assert len(ax.lines) == 2  # one descent, and the noise floor
         np.testing.assert_allclose(ax.lines[1].get_ydata(), NF.NOISE_FLOOR)
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), first["traces"]["max_force"].iloc[1:])
+
+
+def test_small_facets_counts_the_vanishing_ones():
+    """A BCC solid split into two types (truncated octahedra: no degenerate vertex, so no facet
+    of vanishing area); a threshold above every facet area counts them all, the heterotypic
+    ones apart."""
+    from hitgeom import data
+    from hitgeom.geometry import tessellate
+
+    points, box = data.bcc(3)
+    types = (points[:, 2] > box[2] / 2).astype(int)
+    assert NF.small_facets(points, types, box) == (0, 0)
+    t = tessellate(points, box)
+    het = types[t.facet_pairs[:, 0]] != types[t.facet_pairs[:, 1]]
+    n, h = NF.small_facets(points, types, box, below=10.0)
+    assert (n, h) == (len(t.facet_areas), int(het.sum())) and 0 < h < n
+
