@@ -64,6 +64,30 @@ def small_facets(points, types, box, *, below: float = SMALL_FACET) -> tuple[int
     return int(small.sum()), int((small & het).sum())
 
 
+def descent_end(points, types, box, *, s0: float, sigma: float, dt: float = PAPER_DT) -> dict:
+    """Where a steepest descent rests: whether it oscillates, and on which cells its force sits.
+
+    Returns
+    -------
+    dict
+        ``step_cosine``: the cosine between the forces at ``points`` and one step dt F further
+        (-1: a period-2 oscillation across a kink, +1: a smooth creep); ``rms_interface`` and
+        ``rms_bulk``: rms |F_i| over interface and bulk cells (energy per l0).
+    """
+    from ..geometry import tessellate
+    from ..measure import Tissue, interface_cells
+    from ..sim import energy_and_forces
+
+    x = np.asarray(points, float)
+    _, f = energy_and_forces(x, types, box, s0=s0, sigma=sigma)
+    _, g = energy_and_forces(x + dt * f, types, box, s0=s0, sigma=sigma)
+    iface = interface_cells(Tissue.from_tessellation(tessellate(x, box), types))["interface"].to_numpy(bool)
+    f2 = np.sum(f**2, axis=1)
+    return {"step_cosine": float(np.sum(f * g) / np.sqrt(np.sum(f**2) * np.sum(g**2))),
+            "rms_interface": float(np.sqrt(f2[iface].mean())) if iface.any() else float("nan"),
+            "rms_bulk": float(np.sqrt(f2[~iface].mean())) if (~iface).any() else float("nan")}
+
+
 def descend_state(row: dict, *, outdir, s0: float = 5.5, dt: float = PAPER_DT, max_steps: int = PAPER_MAX_STEPS,
                   chunk: int = 50_000, floor: float = NOISE_FLOOR, fixed_ftol: float = FIXED_FTOL,
                   fixed_iter: int = 5000, deadline: float | None = None) -> bool:
@@ -141,12 +165,14 @@ def descend_state(row: dict, *, outdir, s0: float = 5.5, dt: float = PAPER_DT, m
     e0 = trace[-1]["energy_per_cell"]
     n_small, n_small_het = small_facets(x, types, box)
     m_small, m_small_het = small_facets(res.points, types, box)
-    out = {"state": row["state"], "sigma": sigma, "message": res.message, "converged": bool(res.converged),
+    out = {"state": row["state"], "sigma": sigma, **descent_end(x, types, box, s0=s0, sigma=sigma, dt=dt),
+           "message": res.message, "converged": bool(res.converged),
            "small_facets_descent": n_small, "small_heterotypic_descent": n_small_het,
            "small_facets_fixed": m_small, "small_heterotypic_fixed": m_small_het,
            "max_force": res.max_force, "energy_per_cell": res.energy_per_cell,
            "energy_change_per_cell": res.energy_per_cell - e0, "max_displacement": float(np.abs(move).max()),
            "n_evaluations": res.n_evaluations, "wall_s": time.perf_counter() - t0, "rounds": list(res.rounds)}
+    out = {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in out.items()}  # strict JSON
     write_text_atomic(paths["fixed"], json.dumps(out, indent=1, allow_nan=False))
     return True
 
@@ -219,7 +245,8 @@ def noise_floor_tables(outdir, grown: pd.DataFrame, *, floor: float = NOISE_FLOO
         sliver, the state on a degenerate vertex), ``small_facets_descent`` /
         ``small_heterotypic_descent`` and ``small_facets_fixed`` / ``small_heterotypic_fixed``
         (facets below :data:`SMALL_FACET` l0^2, and the heterotypic ones among them, at the
-        descent's end and at the fixed-topology result; :func:`small_facets`),
+        descent's end and at the fixed-topology result; :func:`small_facets`), ``step_cosine``,
+        ``rms_interface`` and ``rms_bulk`` at the descent's end (:func:`descent_end`),
         ``fixed_max_force`` (E's largest force component at its result), ``fixed_energy_change``
         (per cell, from the descent's end) and ``fixed_max_displacement`` (l0); ``done``.
         ``traces`` and ``rounds``: the records behind it.
@@ -251,6 +278,8 @@ def noise_floor_tables(outdir, grown: pd.DataFrame, *, floor: float = NOISE_FLOO
                        fixed_flattest=fx["rounds"][0].get("flattest", float("nan")), fixed_max_force=fx["max_force"],
                        **{k: fx.get(k, -1) for k in ("small_facets_descent", "small_heterotypic_descent",
                                                      "small_facets_fixed", "small_heterotypic_fixed")},
+                       **{k: float("nan") if fx.get(k) is None else fx[k]
+                          for k in ("step_cosine", "rms_interface", "rms_bulk")},
                        fixed_energy_change=fx["energy_change_per_cell"],
                        fixed_max_displacement=fx["max_displacement"], done=True)
             rounds += [{"state": r["state"], "sigma": r["sigma"], **k} for k in fx["rounds"]]

@@ -44,6 +44,8 @@ def test_descent_is_the_papers_steps_and_resumes_exactly(study, tmp_path):
 def test_the_fixed_topology_round_starts_from_the_descents_end(study):
     out, kw, first, _ = study
     s, rounds = first["summary"].iloc[0], first["rounds"]
+    assert -1.0 <= s["step_cosine"] <= 1.0 and s["rms_interface"] > 0
+    assert np.isnan(s["rms_bulk"])  # N = 64 in a box four cells high: every cell is an interface cell
     assert s["fixed_rounds"] == len(rounds) >= 1
     assert s["fixed_verdict"] in ("minimum of E", "kink: cycle", "kink: blocked", "undecided")
     assert (rounds["max_force_fixed"] > 0).all() and (rounds["violations"] >= 0).all()
@@ -71,6 +73,17 @@ def test_figure_draws_every_trace(study):
         assert len(ax.lines) == 2  # one descent, and the noise floor
         np.testing.assert_allclose(ax.lines[1].get_ydata(), NF.NOISE_FLOOR)
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), first["traces"]["max_force"].iloc[1:])
+
+
+def test_descent_end_tells_an_oscillation_from_a_creep():
+    """A smooth state far from its minimum creeps (cosine ~ +1); a step much larger than 2 / the
+    stiffness overshoots (cosine < 0)."""
+    from hitgeom.sim import SimParams, initial_state
+
+    st = initial_state(SimParams(n=64, s0=5.5, sigma=0.2), seed=1)
+    creep = NF.descent_end(st.positions, st.types, st.box, s0=5.5, sigma=0.2, dt=1e-5)
+    jump = NF.descent_end(st.positions, st.types, st.box, s0=5.5, sigma=0.2, dt=0.5)
+    assert creep["step_cosine"] > 0.99 and jump["step_cosine"] < creep["step_cosine"] - 0.5
 
 
 def test_small_facets_counts_the_vanishing_ones():
