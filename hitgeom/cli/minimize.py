@@ -39,7 +39,6 @@ def run(args) -> int:
 
     if not args.dt > 0:
         raise ValueError(f"--dt must be positive; got {args.dt}")
-
     out = prepare_output(args.output, OUTPUTS, overwrite=args.overwrite)
     src = Path(args.config)
     if src.is_dir():
