@@ -201,3 +201,13 @@ def cell_moments(mesh, facets, N, zero_tol, with_moments):
                 m2[c, 1, 2] += q12
                 m2[c, 2, 1] += q12
     return vol, surf, nf, m1, m2
+
+
+def centroids_and_gyration(points, mesh, facets, n_cells: int, zero_tol: float):
+    """Cell centroids (in the periodic image of each cell's point) and gyration tensors about
+    them per unit volume (length^2), from :func:`cell_moments` (what ``Tessellation`` and
+    ``PeriodicVoronoi`` compute on first use)."""
+    vol, _, _, m1, m2 = cell_moments(mesh, facets, n_cells, zero_tol, True)
+    c = m1 / vol[:, None]
+    return points + c, m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :]
+

@@ -536,10 +536,8 @@ class PeriodicVoronoi:
             avec, area, cen, _ = _moments.facet_geometry(P2, Hr, ident, f2, f2 + 1, ptr, ident)
             mesh = Mesh(P2, idx2, np.zeros((0, 4), dtype=np.int64), Hr, np.zeros((0, 3, 3)), ident)
             facets = Facets(f2, f2 + 1, ptr, ident, avec, area, cen)
-            vol, _, _, m1, m2 = _moments.cell_moments(mesh, facets, n, self._zero_tol, True)
-            c = m1 / vol[:, None]
-            self._moments = (_readonly(self._points + c),
-                             _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :]))
+            cen, gyr = _moments.centroids_and_gyration(self._points, mesh, facets, n, self._zero_tol)
+            self._moments = (_readonly(cen), _readonly(gyr))
         return self._moments
 
     @property

@@ -174,10 +174,9 @@ class Tessellation:
     def _cell_moments(self):
         """Centroids and gyration tensors, computed on first use (forces do not need them)."""
         if self._moments is None:
-            vol, _, _, m1, m2 = _moments.cell_moments(self._mesh, self._facets, self.n_cells, self._zero_tol, True)
-            c = m1 / vol[:, None]
-            self._moments = (_readonly(self._points + c),
-                             _readonly(m2 / vol[:, None, None] - c[:, :, None] * c[:, None, :]))
+            cen, gyr = _moments.centroids_and_gyration(self._points, self._mesh, self._facets, self.n_cells,
+                                                       self._zero_tol)
+            self._moments = (_readonly(cen), _readonly(gyr))
         return self._moments
 
     @property
