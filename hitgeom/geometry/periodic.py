@@ -34,8 +34,7 @@ from . import _periodic_voronoi as PV
 from ._arrays import Facets, Mesh
 from ._triangulate import FLAT_TOL, Triangulation, _grid, triangulate
 from ._validate import as_box, as_points, as_weights, wrap
-from .neighbours import neighbour_csr
-from .tessellation import ZERO_AREA_TOL
+from .tessellation import ZERO_AREA_TOL, VoronoiCells
 
 #: the empty-sphere test of :meth:`PeriodicTriangulation.check` counts a point as inside a
 #: circumsphere when its squared distance from the centre is below R^2 (1 - this)
@@ -406,7 +405,7 @@ class PeriodicTriangulation:
         return f"<PeriodicTriangulation of {self.n_points} points, {self.n_tets} tetrahedra, box ({L})>"
 
 
-class PeriodicVoronoi:
+class PeriodicVoronoi(VoronoiCells):
     """The Voronoi tessellation of a :class:`PeriodicTriangulation` (build it with
     :meth:`PeriodicTriangulation.voronoi`).
 
@@ -489,26 +488,6 @@ class PeriodicVoronoi:
         return self.facet_areas <= self._zero_tol
 
     @property
-    def shape_indices(self) -> np.ndarray:
-        return self.areas / self.volumes ** (2.0 / 3.0)
-
-    @property
-    def neighbor_offsets(self) -> np.ndarray:
-        """(N + 1,) offsets into :attr:`neighbor_indices` (CSR), as :class:`Tessellation`'s."""
-        return self._neighbor_csr()[0]
-
-    @property
-    def neighbor_indices(self) -> np.ndarray:
-        """Distinct neighbours of every cell through facets of non-zero area, sorted, in CSR form."""
-        return self._neighbor_csr()[1]
-
-    def _neighbor_csr(self):
-        if self._neighbors is None:
-            off, ind = neighbour_csr(self.facet_pairs, self.facet_zero_area, self._n)
-            self._neighbors = (_readonly(off), _readonly(ind))
-        return self._neighbors
-
-    @property
     def diagnostics(self) -> dict:
         """How it was built, in the keys of :attr:`Tessellation.diagnostics` that apply:
         ``method`` ("periodic") and ``n_tetrahedra``."""
@@ -539,16 +518,6 @@ class PeriodicVoronoi:
             cen, gyr = _moments.centroids_and_gyration(self._points, mesh, facets, n, self._zero_tol)
             self._moments = (_readonly(cen), _readonly(gyr))
         return self._moments
-
-    @property
-    def centroids(self) -> np.ndarray:
-        """(N, 3) cell centroids, in the periodic image of ``points[i]``."""
-        return self._cell_moments()[0]
-
-    @property
-    def gyration_tensors(self) -> np.ndarray:
-        """(N, 3, 3) second moments about the centroid per unit volume (length^2)."""
-        return self._cell_moments()[1]
 
     def gradient(self, volume_weights=None, area_weights=None, facet_weights=None) -> np.ndarray:
         """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f``, as

@@ -26,7 +26,51 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-class Tessellation:
+class VoronoiCells:
+    """What every periodic Voronoi tessellation derives from its volumes, areas, facets and
+    moments: :class:`Tessellation` and :class:`~hitgeom.geometry.periodic.PeriodicVoronoi` share
+    it. Subclasses provide ``volumes``, ``areas``, ``facet_pairs``, ``facet_zero_area``,
+    ``n_cells``, ``_cell_moments()`` (centroids, gyration tensors) and ``_neighbors`` (None)."""
+
+    @property
+    def centroids(self) -> np.ndarray:
+        """(N, 3) cell centroids, in the periodic image of ``points[i]``."""
+        return self._cell_moments()[0]
+
+    @property
+    def gyration_tensors(self) -> np.ndarray:
+        """(N, 3, 3) second moments about the centroid per unit volume (length^2)."""
+        return self._cell_moments()[1]
+
+    @property
+    def shape_indices(self) -> np.ndarray:
+        """(N,) shape index s = area / volume^(2/3)."""
+        return self.areas / self.volumes ** (2.0 / 3.0)
+
+    def _neighbor_csr(self):
+        if self._neighbors is None:
+            off, ind = neighbour_csr(self.facet_pairs, self.facet_zero_area, self.n_cells)
+            self._neighbors = (_readonly(off), _readonly(ind))
+        return self._neighbors
+
+    @property
+    def neighbor_offsets(self) -> np.ndarray:
+        """(N + 1,) offsets into :attr:`neighbor_indices` (CSR)."""
+        return self._neighbor_csr()[0]
+
+    @property
+    def neighbor_indices(self) -> np.ndarray:
+        """Distinct neighbours of every cell through facets of non-zero area, sorted, in CSR
+        form; a cell that touches its own periodic image lists itself."""
+        return self._neighbor_csr()[1]
+
+    def neighbors(self, i: int) -> np.ndarray:
+        """Sorted distinct neighbours of cell ``i``."""
+        off, ind = self._neighbor_csr()
+        return ind[off[i] : off[i + 1]]
+
+
+class Tessellation(VoronoiCells):
     """Periodic Voronoi tessellation of N points in a box (build it with :func:`tessellate`).
 
     Cell quantities are indexed like the points; facet quantities run over the F facets, each
@@ -178,40 +222,6 @@ class Tessellation:
                                                        self._zero_tol)
             self._moments = (_readonly(cen), _readonly(gyr))
         return self._moments
-
-    @property
-    def centroids(self) -> np.ndarray:
-        return self._cell_moments()[0]
-
-    @property
-    def gyration_tensors(self) -> np.ndarray:
-        return self._cell_moments()[1]
-
-    @property
-    def shape_indices(self) -> np.ndarray:
-        return self._areas / self._volumes ** (2.0 / 3.0)
-
-    def _neighbor_csr(self):
-        if self._neighbors is None:
-            off, ind = neighbour_csr(self._facet_pairs, self.facet_zero_area, self.n_cells)
-            self._neighbors = (_readonly(off), _readonly(ind))
-        return self._neighbors
-
-    @property
-    def neighbor_offsets(self) -> np.ndarray:
-        """(N + 1,) offsets into :attr:`neighbor_indices` (CSR)."""
-        return self._neighbor_csr()[0]
-
-    @property
-    def neighbor_indices(self) -> np.ndarray:
-        """Distinct neighbours of every cell through facets of non-zero area, sorted, in CSR
-        form; a cell that touches its own periodic image lists itself."""
-        return self._neighbor_csr()[1]
-
-    def neighbors(self, i: int) -> np.ndarray:
-        """Sorted distinct neighbours of cell ``i``."""
-        off, ind = self._neighbor_csr()
-        return ind[off[i] : off[i + 1]]
 
     # ------------------------------------------------------------------ facets
     @property
