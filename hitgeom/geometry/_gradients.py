@@ -99,6 +99,15 @@ def _accumulate(loc_id, loc_v, nloc, j, c0, c1, c2):
     return nloc + 1
 
 
+@njit(cache=True, inline="always")
+def _area_per_distance(P, fa, fb, area, f):
+    """Facet f's area over the distance between its two cells' centres (``a_ij / |r_j - r_i|``)."""
+    d = 0.0
+    for x in range(3):
+        d += (P[fb[f], x] - P[fa[f], x]) ** 2
+    return area[f] / np.sqrt(d)
+
+
 @njit(cache=True)
 def volume_gradient(mesh, facets):
     """Closed-form volume gradients, four COO entries per facet.
@@ -115,11 +124,7 @@ def volume_gradient(mesh, facets):
     for f in range(F):
         i = idx[fa[f]]
         j = idx[fb[f]]
-        d = 0.0
-        for x in range(3):
-            d += (P[fb[f], x] - P[fa[f], x]) ** 2
-        d = np.sqrt(d)
-        w = area[f] / d
+        w = _area_per_distance(P, fa, fb, area, f)
         for x in range(3):
             gij = w * (P[fb[f], x] - cen[f, x])  # dv_i / dr_j
             gji = w * (P[fa[f], x] - cen[f, x])  # dv_j / dr_i
@@ -157,10 +162,7 @@ def weighted_gradient(mesh, facets, zero_tol, wv, ws, wf, N):
         i = idx[fa[f]]
         j = idx[fb[f]]
         # volumes: dv_i/dr_j = a (r_j - c) / |r_j - r_i| = -dv_i/dr_i, and the same for v_j
-        d = 0.0
-        for x in range(3):
-            d += (P[fb[f], x] - P[fa[f], x]) ** 2
-        w = area[f] / np.sqrt(d)
+        w = _area_per_distance(P, fa, fb, area, f)
         wi = wv[i] * w
         wj = wv[j] * w
         for x in range(3):

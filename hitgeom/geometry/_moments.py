@@ -26,6 +26,16 @@ def _ring_mean(H, src, ring, s0, L):
     return m0 / L, m1 / L, m2 / L
 
 
+@njit(cache=True, inline="always")
+def _fan_triangle(H, src, ring, s0, L, k, m0, m1, m2):
+    """The k-th triangle of the fan of ring ``ring[s0:s0 + L]`` about the point m: its Voronoi
+    vertices h, g (consecutive, the last one closing on the first) and ``(h - m) x (g - m)``."""
+    h = src[ring[s0 + k]]
+    g = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
+    x0, x1, x2 = _cross(H[h, 0] - m0, H[h, 1] - m1, H[h, 2] - m2, H[g, 0] - m0, H[g, 1] - m1, H[g, 2] - m2)
+    return h, g, x0, x1, x2
+
+
 @njit(cache=True)
 def facet_geometry(P, H, src, fa, fb, ptr, ring):
     """Area vector, area, centroid and unit normal (from ``fa`` towards ``fb``) of every facet.
@@ -46,13 +56,8 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
         A0 = 0.0
         A1 = 0.0
         A2 = 0.0
-        g = src[ring[s0]]
         for k in range(L):
-            # consecutive ring vertices h, g (no modulo: an integer division per vertex)
-            h = g
-            g = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
-            x0, x1, x2 = _cross(H[h, 0] - m0, H[h, 1] - m1, H[h, 2] - m2,
-                                H[g, 0] - m0, H[g, 1] - m1, H[g, 2] - m2)
+            h, g, x0, x1, x2 = _fan_triangle(H, src, ring, s0, L, k, m0, m1, m2)
             A0 += x0
             A1 += x1
             A2 += x2
@@ -79,12 +84,8 @@ def facet_geometry(P, H, src, fa, fb, ptr, ring):
             c0 = 0.0
             c1 = 0.0
             c2 = 0.0
-            g = src[ring[s0]]
             for k in range(L):
-                h = g
-                g = src[ring[s0 + k + 1]] if k + 1 < L else src[ring[s0]]
-                x0, x1, x2 = _cross(H[h, 0] - m0, H[h, 1] - m1, H[h, 2] - m2,
-                                    H[g, 0] - m0, H[g, 1] - m1, H[g, 2] - m2)
+                h, g, x0, x1, x2 = _fan_triangle(H, src, ring, s0, L, k, m0, m1, m2)
                 w = x0 * n0 + x1 * n1 + x2 * n2
                 wsum += w
                 c0 += w * (H[h, 0] + H[g, 0] - 2.0 * m0)

@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._simplex import _cross
+from ._grid import bin_points, wrap_points
+from ._simplex import _cross, local_index, regular_sources
 
 OK = 0
 #: a tetrahedron of the extended triangulation holds a point and its own image (small box)
@@ -44,12 +45,6 @@ def vertex_position(X, box, V, O, t, k):
 
 
 @njit(cache=True, inline="always")
-def local_index(V, t, v):
-    """Local index of vertex ``v`` in tetrahedron ``t`` (which has it), without branches."""
-    return (V[t, 1] == v) * 1 + (V[t, 2] == v) * 2 + (V[t, 3] == v) * 3
-
-
-@njit(cache=True, inline="always")
 def translation(V, O, NB, NF, t, k):
     """The lattice translation d that takes the neighbour ``n = NB[t, k]`` into the frame of t:
     a shared vertex at offset ``O[n, y]`` in n sits at ``O[n, y] + d`` in t. Returns
@@ -61,16 +56,21 @@ def translation(V, O, NB, NF, t, k):
 
 
 @njit(cache=True, inline="always")
-def orient_tet(X, box, V, O, t):
-    """Six times the signed volume of tetrahedron t with its offsets applied, and the cube of
-    its longest edge from vertex 0 (a scale for flatness tests)."""
+def edge_vectors(X, box, V, O, t):
+    """Vertex 0 of tetrahedron t at its offset, and the edges from it to vertices 1, 2, 3."""
     p0 = vertex_position(X, box, V, O, t, 0)
     p1 = vertex_position(X, box, V, O, t, 1)
     p2 = vertex_position(X, box, V, O, t, 2)
     p3 = vertex_position(X, box, V, O, t, 3)
-    a0, a1, a2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
-    b0, b1, b2 = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
-    c0, c1, c2 = p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]
+    return (p0, (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]), (p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]),
+            (p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]))
+
+
+@njit(cache=True, inline="always")
+def orient_tet(X, box, V, O, t):
+    """Six times the signed volume of tetrahedron t with its offsets applied, and the cube of
+    its longest edge from vertex 0 (a scale for flatness tests)."""
+    p0, (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = edge_vectors(X, box, V, O, t)
     x0, x1, x2 = _cross(b0, b1, b2, c0, c1, c2)
     e = max(a0 * a0 + a1 * a1 + a2 * a2, b0 * b0 + b1 * b1 + b2 * b2, c0 * c0 + c1 * c1 + c2 * c2)
     return a0 * x0 + a1 * x1 + a2 * x2, e * np.sqrt(e)
@@ -332,13 +332,7 @@ def circumcentres(X, box, V, O, K):
     D = np.empty(K)
     E = np.empty(K)
     for t in range(K):
-        p0 = vertex_position(X, box, V, O, t, 0)
-        p1 = vertex_position(X, box, V, O, t, 1)
-        p2 = vertex_position(X, box, V, O, t, 2)
-        p3 = vertex_position(X, box, V, O, t, 3)
-        a0, a1, a2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
-        b0, b1, b2 = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
-        c0, c1, c2 = p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]
+        p0, (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = edge_vectors(X, box, V, O, t)
         bc = _cross(b0, b1, b2, c0, c1, c2)
         ca = _cross(c0, c1, c2, a0, a1, a2)
         ab = _cross(a0, a1, a2, b0, b1, b2)
@@ -376,16 +370,7 @@ def flat_sources(box, V, O, NB, NF, H, U, D, E, K, rel_tol):
     (K,): the regular tetrahedron whose circumcentre each one uses (itself when regular, -1 when
     none can be reached), through which a gradient with respect to that vertex is taken.
     """
-    src = np.empty(K, dtype=np.int64)
-    n_flat = 0
-    for t in range(K):
-        e = E[t]
-        if abs(D[t]) > rel_tol * e * e * e:
-            src[t] = t
-        else:
-            src[t] = -1
-            n_flat += 1
-    changed = n_flat > 0
+    src, changed = regular_sources(D, E, K, rel_tol)
     while changed:
         changed = False
         for t in range(K):
@@ -419,33 +404,8 @@ def sphere_violations(X, box, V, O, H, R2, K, nc, rtol):
     the number of violating tetrahedra and the largest relative violation ``1 - d^2 / R2``.
     """
     n = X.shape[0]
-    xw = np.empty((n, 3))
-    w = np.empty((n, 3), dtype=np.int64)
-    for i in range(n):
-        for d in range(3):
-            c = np.floor(X[i, d] / box[d])
-            w[i, d] = int(c)
-            xw[i, d] = X[i, d] - c * box[d]
-            if xw[i, d] >= box[d]:  # rounding of a point just below 0
-                xw[i, d] -= box[d]
-                w[i, d] += 1
-    ncell = nc[0] * nc[1] * nc[2]
-    cell = np.empty(n, dtype=np.int64)
-    counts = np.zeros(ncell + 1, dtype=np.int64)
-    for i in range(n):
-        g0 = min(int(xw[i, 0] / box[0] * nc[0]), nc[0] - 1)
-        g1 = min(int(xw[i, 1] / box[1] * nc[1]), nc[1] - 1)
-        g2 = min(int(xw[i, 2] / box[2] * nc[2]), nc[2] - 1)
-        c = (g0 * nc[1] + g1) * nc[2] + g2
-        cell[i] = c
-        counts[c + 1] += 1
-    for c in range(ncell):
-        counts[c + 1] += counts[c]
-    order = np.empty(n, dtype=np.int64)
-    fill = counts[:-1].copy()
-    for i in range(n):
-        order[fill[cell[i]]] = i
-        fill[cell[i]] += 1
+    xw, w = wrap_points(X, box)
+    counts, order = bin_points(xw, box, nc)
     n_bad = 0
     worst = 0.0
     lo = np.empty(3, dtype=np.int64)

@@ -15,18 +15,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._periodic_build import local_index, translation
-from ._simplex import _EDGE_A, _EDGE_B, _cross
-
-
-@njit(cache=True, inline="always")
-def _local_edge(p, q):
-    # p < q: the numbering of ._simplex (0,1) (0,2) (0,3) (1,2) (1,3) (2,3)
-    if p == 0:
-        return q - 1
-    if p == 1:
-        return q + 1
-    return 5
+from ._periodic_build import translation
+from ._simplex import _EDGE_A, _EDGE_B, _cross, local_edge, local_index, off_edge_vertex, walk_ring
+from ._simplex import local_edge as _local_edge  # noqa: F401 (._periodic_flips imports it from here)
 
 
 @njit(cache=True)
@@ -80,45 +71,23 @@ def facet_rings(X, box, V, O, NB, H, K, N):
                 a, b = b, a
             if F == cap_f:
                 return fa[:F], fb[:F], fs[:F], ptr[: F + 1], ring[:nr], Hr[:nr], np.empty((0, 3)), n_open + 1
-            oth0 = 0
-            while oth0 == pu or oth0 == pv:
-                oth0 += 1
             la0 = local_index(V, t, a)
             lb0 = local_index(V, t, b)
             s0 = O[t, lb0, 0] - O[t, la0, 0]
             s1 = O[t, lb0, 1] - O[t, la0, 1]
             s2 = O[t, lb0, 2] - O[t, la0, 2]
-            cur = t
-            back = V[t, oth0]
             start = nr
-            ok = True
-            ab = a + b
-            while True:
-                la = local_index(V, cur, a)
-                lb = local_index(V, cur, b)
-                lk = local_index(V, cur, back)
-                ring[nr] = cur
-                Hr[nr, 0] = H[cur, 0] - O[cur, la, 0] * box[0]
-                Hr[nr, 1] = H[cur, 1] - O[cur, la, 1] * box[1]
-                Hr[nr, 2] = H[cur, 2] - O[cur, la, 2] * box[2]
-                nr += 1
-                visited[cur, _local_edge(min(la, lb), max(la, lb))] = True
-                fwd = V[cur, 0] + V[cur, 1] + V[cur, 2] + V[cur, 3] - ab - back
-                nxt = NB[cur, lk]
-                if nxt < 0:
-                    ok = False
-                    break
-                back = fwd
-                cur = nxt
-                if cur == t:
-                    break
-                if nr - start > K:
-                    ok = False
-                    break
+            nr, ok = walk_ring(V, NB, t, a, b, V[t, off_edge_vertex(pu, pv)], ring, nr, visited, True, K)
             if not ok:
                 n_open += 1
-                nr = start
                 continue
+            for r in range(start, nr):
+                # the ring's circumcentres in the frame of cell a
+                cur = ring[r]
+                la = local_index(V, cur, a)
+                Hr[r, 0] = H[cur, 0] - O[cur, la, 0] * box[0]
+                Hr[r, 1] = H[cur, 1] - O[cur, la, 1] * box[1]
+                Hr[r, 2] = H[cur, 2] - O[cur, la, 2] * box[2]
             fa[F] = a
             fb[F] = b
             fs[F, 0] = s0
@@ -158,6 +127,7 @@ def edge_table(V, O, NB, K, N, cap):
     """
     E = np.full((cap, 6), -1, dtype=np.int64)
     FE = np.full((N + cap + 8, 5), -1, dtype=np.int64)
+    scratch = np.empty(K + 2, dtype=np.int64)
     F = 0
     for t in range(K):
         for e in range(6):
@@ -175,26 +145,9 @@ def edge_table(V, O, NB, K, N, cap):
             FE[F, 1] = b
             for d in range(3):
                 FE[F, 2 + d] = O[t, lb0, d] - O[t, la0, d]
-            oth0 = 0
-            while oth0 == pu or oth0 == pv:
-                oth0 += 1
-            cur = t
-            back = V[t, oth0]
-            ab = a + b
-            steps = 0
-            while True:
-                la = local_index(V, cur, a)
-                lb = local_index(V, cur, b)
-                lk = local_index(V, cur, back)
-                E[cur, _local_edge(min(la, lb), max(la, lb))] = F
-                fwd = V[cur, 0] + V[cur, 1] + V[cur, 2] + V[cur, 3] - ab - back
-                cur = NB[cur, lk]
-                back = fwd
-                steps += 1
-                if cur == t:
-                    break
-                if cur < 0 or steps > K:
-                    return E, FE, -1
+            _, ok = walk_ring(V, NB, t, a, b, V[t, off_edge_vertex(pu, pv)], scratch, 0, E, F, K)
+            if not ok:
+                return E, FE, -1
             F += 1
     return E, FE, F
 
@@ -207,14 +160,40 @@ def _parity(p, q, r, s):
 
 
 @njit(cache=True, inline="always")
-def _face_edge(V, t, x1, x2, x3, k):
-    """For the edge (x1, x2) of the face opposite k of t, with x3 the face's third vertex: the
-    local positions (lu, lv) with V[t, lu] < V[t, lv], and the orientation: +1 when the
-    circumcentre of t follows that of its neighbour across the face counterclockwise about
-    u -> v (``(u, v, x3, k)`` is an even permutation of t's positive order), -1 otherwise."""
+def _face_edge(V, t, k, j):
+    """Edge j (0, 1, 2) of the face opposite k of t: the local positions (lu, lv) with
+    V[t, lu] < V[t, lv], and the orientation: +1 when the circumcentre of t follows that of its
+    neighbour across the face counterclockwise about u -> v (``(u, v, x3, k)``, x3 the face's
+    third vertex, is an even permutation of t's positive order), -1 otherwise."""
+    xa = 1 if k == 0 else 0
+    xb = 2 if k <= 1 else 1
+    xc = 6 - k - xa - xb
+    if j == 0:
+        x1, x2, x3 = xa, xb, xc
+    elif j == 1:
+        x1, x2, x3 = xb, xc, xa
+    else:
+        x1, x2, x3 = xc, xa, xb
     if V[t, x2] < V[t, x1]:
         x1, x2 = x2, x1
     return x1, x2, _parity(x1, x2, x3, k)
+
+
+@njit(cache=True, inline="always")
+def _tet_positions(X, box, V, O, t, P):
+    """The four vertices of t at their offsets, into P (4, 3)."""
+    for x in range(4):
+        v = V[t, x]
+        for d in range(3):
+            P[x, d] = X[v, d] + O[t, x, d] * box[d]
+
+
+@njit(cache=True, inline="always")
+def _neighbour_centre(box, V, O, NB, NF, H, t, k):
+    """The circumcentre of t's neighbour across the face opposite k, in the frame of t."""
+    n = NB[t, k]
+    d0, d1, d2 = translation(V, O, NB, NF, t, k)
+    return H[n, 0] + d0 * box[0], H[n, 1] + d1 * box[1], H[n, 2] + d2 * box[2]
 
 
 @njit(cache=True)
@@ -239,29 +218,15 @@ def face_geometry(X, box, V, O, NB, NF, H, E, FE, K, N):
     vol = np.zeros(N)
     P = np.empty((4, 3))
     for t in range(K):
-        for x in range(4):
-            v = V[t, x]
-            for d in range(3):
-                P[x, d] = X[v, d] + O[t, x, d] * box[d]
+        _tet_positions(X, box, V, O, t, P)
         for k in range(4):
             n = NB[t, k]
             if n < t or (n == t and NF[t, k] < k):
                 continue  # each face once, from the tetrahedron of larger index
-            d0, d1, d2 = translation(V, O, NB, NF, t, k)
-            hn0 = H[n, 0] + d0 * box[0]
-            hn1 = H[n, 1] + d1 * box[1]
-            hn2 = H[n, 2] + d2 * box[2]
-            xa = 1 if k == 0 else 0
-            xb = 2 if k <= 1 else 1
-            xc = 6 - k - xa - xb
+            hn0, hn1, hn2 = _neighbour_centre(box, V, O, NB, NF, H, t, k)
             for j in range(3):
-                if j == 0:
-                    lu, lv, sg = _face_edge(V, t, xa, xb, xc, k)
-                elif j == 1:
-                    lu, lv, sg = _face_edge(V, t, xb, xc, xa, k)
-                else:
-                    lu, lv, sg = _face_edge(V, t, xc, xa, xb, k)
-                f = E[t, _local_edge(min(lu, lv), max(lu, lv))]
+                lu, lv, sg = _face_edge(V, t, k, j)
+                f = E[t, local_edge(min(lu, lv), max(lu, lv))]
                 m0 = 0.5 * (P[lu, 0] + P[lv, 0])
                 m1 = 0.5 * (P[lu, 1] + P[lv, 1])
                 m2 = 0.5 * (P[lu, 2] + P[lv, 2])
@@ -414,32 +379,18 @@ def face_gradient(tets, table, zero_tol, wv, ws, wf, N):
         if cf[E[t, 0]] == 0.0 and cf[E[t, 1]] == 0.0 and cf[E[t, 2]] == 0.0 and cf[E[t, 3]] == 0.0 \
                 and cf[E[t, 4]] == 0.0 and cf[E[t, 5]] == 0.0:
             continue  # no facet of t carries a facet-area term
-        for x in range(4):
-            v = V[t, x]
-            for d in range(3):
-                P[x, d] = X[v, d] + O[t, x, d] * box[d]
+        _tet_positions(X, box, V, O, t, P)
         for k in range(4):
             n = NB[t, k]
             if n < t or (n == t and NF[t, k] < k):
                 continue
-            d0, d1, d2 = translation(V, O, NB, NF, t, k)
-            hn0 = H[n, 0] + d0 * box[0]
-            hn1 = H[n, 1] + d1 * box[1]
-            hn2 = H[n, 2] + d2 * box[2]
-            xa = 1 if k == 0 else 0
-            xb = 2 if k <= 1 else 1
-            xc = 6 - k - xa - xb
+            hn0, hn1, hn2 = _neighbour_centre(box, V, O, NB, NF, H, t, k)
             # the three edges' terms summed here, written once per face
             gt0 = gt1 = gt2 = 0.0
             gn0 = gn1 = gn2 = 0.0
             for j in range(3):
-                if j == 0:
-                    lu, lv, sg = _face_edge(V, t, xa, xb, xc, k)
-                elif j == 1:
-                    lu, lv, sg = _face_edge(V, t, xb, xc, xa, k)
-                else:
-                    lu, lv, sg = _face_edge(V, t, xc, xa, xb, k)
-                f = E[t, _local_edge(min(lu, lv), max(lu, lv))]
+                lu, lv, sg = _face_edge(V, t, k, j)
+                f = E[t, local_edge(min(lu, lv), max(lu, lv))]
                 c = cf[f]
                 if c == 0.0:
                     continue

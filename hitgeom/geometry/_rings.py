@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._simplex import _EDGE_A, _EDGE_B
+from ._simplex import _EDGE_A, _EDGE_B, off_edge_vertex, walk_ring
 
 
 @njit(cache=True)
@@ -76,58 +76,12 @@ def facet_rings(S, NB, N, idx, shifts):
             a, b = _is_canonical(u, v, N, idx, shifts)
             if a < 0:
                 continue
-            # one of the two other local positions of t: where the walk starts
-            oth0 = 0
-            while oth0 == pu or oth0 == pv:
-                oth0 += 1
-            cur = t
-            back = S[t, oth0]
-            start = nr
-            ok = True
-            uv = u + v
-            while True:
-                # record cur and mark its copy of the edge; local positions without branches
-                ring[nr] = cur
-                nr += 1
-                lu = _position(S, cur, u)
-                lv = _position(S, cur, v)
-                lb = _position(S, cur, back)
-                visited[cur, _local_edge(min(lu, lv), max(lu, lv))] = True
-                # forward vertex: the fourth one (the vertex sums differ by it)
-                fwd = S[cur, 0] + S[cur, 1] + S[cur, 2] + S[cur, 3] - uv - back
-                nxt = NB[cur, lb]
-                if nxt < 0:
-                    ok = False
-                    break
-                back = fwd
-                cur = nxt
-                if cur == t:
-                    break
-                if nr - start > K:
-                    ok = False
-                    break
+            nr, ok = walk_ring(S, NB, t, u, v, S[t, off_edge_vertex(pu, pv)], ring, nr, visited, True, K)
             if not ok:
                 n_open += 1
-                nr = start
                 continue
             fa[F] = a
             fb[F] = b
             F += 1
             ptr[F] = nr
     return fa[:F], fb[:F], ptr[: F + 1], ring[:nr], n_open
-
-
-@njit(cache=True, inline="always")
-def _position(S, t, x):
-    """Local index of vertex ``x`` in tetrahedron ``t`` (which has it), without branches."""
-    return (S[t, 1] == x) * 1 + (S[t, 2] == x) * 2 + (S[t, 3] == x) * 3
-
-
-@njit(cache=True, inline="always")
-def _local_edge(p, q):
-    # p < q
-    if p == 0:
-        return q - 1
-    if p == 1:
-        return q + 1
-    return 5

@@ -27,6 +27,82 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True, inline="always")
+def local_index(V, t, v):
+    """Local index of vertex ``v`` in tetrahedron ``t`` (which has it), without branches."""
+    return (V[t, 1] == v) * 1 + (V[t, 2] == v) * 2 + (V[t, 3] == v) * 3
+
+
+@njit(cache=True, inline="always")
+def local_edge(p, q):
+    """The local edge number of the local positions ``p < q`` (numbering of ``_EDGE_A / _EDGE_B``)."""
+    if p == 0:
+        return q - 1
+    if p == 1:
+        return q + 1
+    return 5
+
+
+@njit(cache=True, inline="always")
+def walk_ring(V, NB, t, u, v, back, ring, nr, mark, value, max_len):
+    """Walk the ring of tetrahedra around the edge (u, v) through face adjacency, from ``t``.
+
+    The walk leaves ``t`` across the face opposite its vertex ``back`` (one of the two vertices
+    of ``t`` off the edge) and goes on, each step across the face opposite the vertex it came
+    from, until it is back at ``t``: the cyclic order is combinatorial and exact. Each
+    tetrahedron of the ring is appended to ``ring`` from position ``nr`` and has
+    ``mark[tet, local edge of (u, v)]`` set to ``value``.
+
+    Returns the new length of ``ring`` and whether the ring closed; a ring that meets a hull
+    face (-1) or grows beyond ``max_len`` is open, and ``nr`` comes back unchanged.
+    """
+    start = nr
+    cur = t
+    uv = u + v
+    while True:
+        ring[nr] = cur
+        nr += 1
+        lu = local_index(V, cur, u)
+        lv = local_index(V, cur, v)
+        mark[cur, local_edge(min(lu, lv), max(lu, lv))] = value
+        # the vertex the walk goes towards: the fourth one (the vertex sums differ by it)
+        fwd = V[cur, 0] + V[cur, 1] + V[cur, 2] + V[cur, 3] - uv - back
+        nxt = NB[cur, local_index(V, cur, back)]
+        if nxt < 0:
+            return start, False
+        back = fwd
+        cur = nxt
+        if cur == t:
+            return nr, True
+        if nr - start > max_len:
+            return start, False
+
+
+@njit(cache=True, inline="always")
+def off_edge_vertex(pu, pv):
+    """The smallest local position of a tetrahedron that is neither ``pu`` nor ``pv``."""
+    k = 0
+    while k == pu or k == pv:
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def regular_sources(D, E, K, rel_tol):
+    """``src`` (K,): ``t`` for a regular tetrahedron, -1 for a flat one (``|D| <= rel_tol E^3``),
+    and whether any is flat; the start of the flat tetrahedra's stand-in search."""
+    src = np.empty(K, dtype=np.int64)
+    any_flat = False
+    for t in range(K):
+        e = E[t]
+        if abs(D[t]) > rel_tol * e * e * e:
+            src[t] = t
+        else:
+            src[t] = -1
+            any_flat = True
+    return src, any_flat
+
+
+@njit(cache=True, inline="always")
 def sub(P, i, j):
     """P[i] - P[j] as a tuple."""
     return P[i, 0] - P[j, 0], P[i, 1] - P[j, 1], P[i, 2] - P[j, 2]
@@ -103,16 +179,7 @@ def flat_sources(S, NB, D, E, rel_tol):
     tetrahedron could be reached (only on the hull of the extended set).
     """
     K = S.shape[0]
-    src = np.empty(K, dtype=np.int64)
-    n_flat = 0
-    for t in range(K):
-        e = E[t]
-        if abs(D[t]) > rel_tol * e * e * e:
-            src[t] = t
-        else:
-            src[t] = -1
-            n_flat += 1
-    changed = n_flat > 0
+    src, changed = regular_sources(D, E, K, rel_tol)
     while changed:
         changed = False
         for t in range(K):

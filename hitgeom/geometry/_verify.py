@@ -9,29 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _bin_points(X, box, nc):
-    """Counting sort of points into an nc[0] x nc[1] x nc[2] periodic grid (CSR)."""
-    n = X.shape[0]
-    ncell = nc[0] * nc[1] * nc[2]
-    cell = np.empty(n, dtype=np.int64)
-    counts = np.zeros(ncell + 1, dtype=np.int64)
-    for i in range(n):
-        g0 = min(int(X[i, 0] / box[0] * nc[0]), nc[0] - 1)
-        g1 = min(int(X[i, 1] / box[1] * nc[1]), nc[1] - 1)
-        g2 = min(int(X[i, 2] / box[2] * nc[2]), nc[2] - 1)
-        c = (g0 * nc[1] + g1) * nc[2] + g2
-        cell[i] = c
-        counts[c + 1] += 1
-    for c in range(ncell):
-        counts[c + 1] += counts[c]
-    order = np.empty(n, dtype=np.int64)
-    fill = counts[:-1].copy()
-    for i in range(n):
-        order[fill[cell[i]]] = i
-        fill[cell[i]] += 1
-    return counts, order
+from ._grid import bin_points
 
 
 @njit(cache=True, inline="always")
@@ -105,7 +83,7 @@ def shell_violations(spheres, region, first, N, max_cells, presence):
     P, S, H, src, R2 = spheres.P, spheres.S, spheres.H, spheres.src, spheres.R2
     X, box, nc, lo, hi = region.X, region.box, region.nc, region.lo, region.hi
     check_present, present, layers = presence.check, presence.table, presence.layers
-    counts, order = _bin_points(X, box, nc)
+    counts, order = bin_points(X, box, nc)
     n_bad = 0
     n_fatal = 0
     K = S.shape[0]

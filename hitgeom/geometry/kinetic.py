@@ -22,6 +22,7 @@ from numba import njit
 from . import _bowyer_watson as BW
 from . import _flips as FL
 from . import _local as LR
+from ._grid import wrap_points
 from ._memory import retain_freed_memory
 from ._triangulate import (
     Triangulation,
@@ -78,13 +79,7 @@ def _presence(X, box, idx, shifts):
     of their periodic images the extended set holds: ``table[i, code(s)]`` for the image of
     original i at shift s relative to ``xw`` (codes in a cube of 2 layers + 1 shifts a side)."""
     n = X.shape[0]
-    xw = np.empty((n, 3))
-    w = np.empty((n, 3), dtype=np.int64)
-    for i in range(n):
-        for d in range(3):
-            c = np.floor(X[i, d] / box[d])
-            w[i, d] = int(c)
-            xw[i, d] = X[i, d] - c * box[d]
+    xw, w = wrap_points(X, box)
     layers = 0
     for m in range(idx.shape[0]):
         for d in range(3):
