@@ -46,7 +46,7 @@ def main(argv=None):
             for st in states:
                 with np.load(st) as d:
                     tissue = measure.Tissue.from_tessellation(tessellate(d["positions"], d["box"]), d["types"].astype(int))
-                r = estimate(tissue, calibration=t, n_boot=args.n_boot)
+                r = estimate(tissue, calibration=t, n_boot=args.n_boot, activity="table")
                 s = r.sigma
                 rows.append({"sigma_true": held, "s0_true": run.s0, "run_id": run.run_id, "state": st.name,
                              "median": s["median"], "ci68_low": s["ci68"][0], "ci68_high": s["ci68"][1],

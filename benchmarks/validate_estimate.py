@@ -31,7 +31,7 @@ def _estimate_exact(state, table):
 
     with np.load(state) as d:
         pts, types, box = d["positions"], d["types"].astype(int), d["box"]
-    return estimate(measure.Tissue.from_tessellation(tessellate(pts, box), types), calibration=table)
+    return estimate(measure.Tissue.from_tessellation(tessellate(pts, box), types), calibration=table, activity="table")
 
 
 def _estimate_labels(state, table, voxels, z_factor):
@@ -46,7 +46,7 @@ def _estimate_labels(state, table, voxels, z_factor):
     labels, spacing = data.rasterize(pts, box, voxels_per_l0=voxels, z_factor=z_factor)
     tmap = pd.Series(np.array(["A", "B"])[types], index=np.arange(1, len(pts) + 1))
     tissue = measure.from_labels(labels, spacing, types=tmap, progress=False)
-    return estimate(tissue, calibration=table, progress=False)  # the calibration seen at its resolution
+    return estimate(tissue, calibration=table, activity="table", progress=False)  # the calibration seen at its resolution
 
 
 def _row(res, **kw):

@@ -139,7 +139,7 @@ def analyse_stack(stack: Path, types: Path, *, seed: int = 0) -> dict:
     for r in measure.model_free_readings(summ).itertuples():
         row.update({r.reading: r.value, f"{r.reading}_lo": r.ci_low, f"{r.reading}_hi": r.ci_high})
     try:
-        res = estimate(tissue, seed=seed, progress=True)
+        res = estimate(tissue, seed=seed, activity="table", progress=True)
     except TooFewCells as exc:
         row.update({"verdict": "too_few_cells", "statement": str(exc)})
         return row

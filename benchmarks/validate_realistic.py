@@ -78,7 +78,7 @@ def estimate_one(state, path, table, seed):
         labels, spacing, tmap = _stack(pts, types, box, path, seed)
         tissue = measure.from_labels(labels, spacing, types=tmap, unit="um")
     try:
-        res = estimate(tissue, calibration=table, progress=True)
+        res = estimate(tissue, calibration=table, activity="table", progress=True)
     except ValueError as exc:  # a refusal is an answer: record it
         return {"refused": str(exc)}
     s = res.sigma

@@ -274,7 +274,7 @@ def run_estimate(tissue, table, *, labels, n_boot, names=SIGNATURES, label_calib
     from hitgeom.estimate import estimate
 
     kw = {"label_calibration": label_calibration} if labels else {}
-    res = estimate(tissue, calibration=table, n_boot=n_boot, signatures=names, progress=False, **kw)
+    res = estimate(tissue, calibration=table, n_boot=n_boot, signatures=names, activity="table", progress=False, **kw)
     sg = res.sigma
     per = res.per_signature.set_index("signature")
     pulls = ((per["value"] - per["calibrated_at_map"]) / per["sd"]).to_dict()

@@ -29,6 +29,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--signatures", nargs="+", metavar="NAME", help="signatures to combine (default: all eight)")
     parser.add_argument("--n-boot", type=int, default=1000, help="bootstrap resamples (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resamples (default 0)")
+    parser.add_argument("--activity", choices=("unknown", "table"), default="unknown",
+                        help="unknown (default): the tissue's activity may differ from the calibration's, and what "
+                             "that does to the signatures widens the interval; table: the tissue moves as the "
+                             "calibrated model (a simulated tissue at the table's activity)")
     parser.add_argument("--label-calibration", choices=("matched", "exact"), default="matched",
                         help="for a label volume: compare it with the calibration rasterised and measured at its own "
                              "resolution (matched, the default; computed once per resolution and cached) or with the "
@@ -79,7 +83,8 @@ def run(args) -> int:
     try:
         with step(args, "estimate"):
             result = estimate(tissue, calibration=args.calibration, s0=args.s0, signatures=names, n_boot=args.n_boot,
-                              seed=args.seed, label_calibration=args.label_calibration, scheduler=args.scheduler,
+                              seed=args.seed, activity=args.activity, label_calibration=args.label_calibration,
+                              scheduler=args.scheduler,
                               progress=progress(args))
     except TooFewCells as exc:  # an answer too: recorded (verdict too_few_cells), then the one-line error
         record = {**exc.to_dict(), "input": source, "quality": tissue.measurement.get("quality")}

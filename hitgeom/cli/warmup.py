@@ -21,7 +21,7 @@ HELP = ("Compile hitgeom's numba kernels now (on a tiny tissue) so that the firs
 #: the modules whose kernels the warmup compiles (the local re-triangulation of the kinetic
 #: engine, reached only when flips cannot mend a region, is compiled when it is first needed)
 MODULES = ("hitgeom.geometry._bowyer_watson", "hitgeom.geometry._flips", "hitgeom.geometry._simplex",
-           "hitgeom.geometry._verify", "hitgeom.geometry._rings", "hitgeom.geometry._moments",
+           "hitgeom.geometry._verify", "hitgeom.geometry._grid", "hitgeom.geometry._rings", "hitgeom.geometry._moments",
            "hitgeom.geometry._gradients", "hitgeom.geometry._images", "hitgeom.geometry._triangulate",
            "hitgeom.geometry.kinetic", "hitgeom.sim.dynamics", "hitgeom.measure.smoothing")
 #: the time a cold compile took on two cores (hitgeom warmup, numba 0.6x): the estimate the

@@ -22,6 +22,8 @@ BUNDLED = {
     "cell each label shows",
     "label_systematics.json": "voxelisation error of each signature on the label path "
     "(benchmarks/label_systematics.py)",
+    "activity_systematics.json": "covariance of what an activity other than the calibration's does to the "
+    "signatures, at the tensions measured (benchmarks/activity_systematics.py)",
 }
 
 

@@ -20,7 +20,7 @@ from ..signatures_registry import ESTIMATE_SIGNATURES, from_u
 from .model import CalibrationModel
 from .posterior import DETECTION_DCHI2, log_likelihood, signature_variance, summarize_1d
 from .result import EstimateResult, TooFewCells
-from .systematics import label_systematics
+from .systematics import activity_covariance, label_systematics
 
 #: fewer interface cells than this give no estimate (the bootstrap and the rescaled
 #: calibration spread are meaningless on a handful of cells)
@@ -44,8 +44,8 @@ def load_calibration(calibration=None, names=ESTIMATE_SIGNATURES) -> Calibration
 
 
 def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ESTIMATE_SIGNATURES,
-             n_boot: int = 1000, seed: int = 0, systematics: dict | None = None, label_calibration: str = "matched",
-             scheduler=None, progress: bool = True) -> EstimateResult:
+             n_boot: int = 1000, seed: int = 0, systematics: dict | None = None, activity: str = "unknown",
+             label_calibration: str = "matched", scheduler=None, progress: bool = True) -> EstimateResult:
     """Estimate sigma (and s0) of a tissue by inverting the calibration curves.
 
     A tissue measured on a label volume is compared with the calibration seen through the
@@ -75,6 +75,12 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     systematics : dict, optional
         Extra systematic standard deviation per signature (same units as the signature), added
         in quadrature.
+    activity : {"unknown", "table"}
+        "unknown" (default): the tissue's activity (self-propulsion, polarity persistence) may
+        differ from the calibration's, and the covariance of what that does to the signatures,
+        measured with activity variants (:func:`~.systematics.activity_covariance`), is added to
+        the error budget. "table": the tissue moves as the calibrated model does (a simulated
+        tissue at the table's activity, for instance); no activity term.
     label_calibration : {"matched", "exact"}
         For a tissue from a label volume: "matched" (default) compares it with the calibration
         measured through the label path at its resolution; "exact" with the exact calibration,
@@ -96,6 +102,8 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
         A tissue with too few interface cells, a table that is incomplete or lacks a signature.
     """
     names = tuple(signatures)
+    if activity not in ("unknown", "table"):
+        raise ValueError(f"activity must be 'unknown' or 'table'; got {activity!r}")
     if label_calibration not in ("matched", "exact"):
         raise ValueError(f"label_calibration must be 'matched' or 'exact'; got {label_calibration!r}")
     quality = tissue.measurement.get("quality")
@@ -158,8 +166,9 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     model = CalibrationModel.from_table(table, names)
     cov = np.cov(boots.to_numpy(float).T).reshape(len(names), len(names))
     syst = None if systematics is None else [float(systematics.get(k, 0.0)) for k in names]
+    shared = activity_covariance(names, model.u) if activity == "unknown" else None
     result = infer(model, values.to_numpy(float), cov, n_int, s0=s0, systematics=syst, warnings=warnings,
-                   counts=counts)
+                   counts=counts, activity=shared)
     model_free = _model_free(tissue, n_boot, seed)
     return dataclasses.replace(result, model_free=model_free,
                                tense_readings=_tense_readings(model_free, table_dir))
@@ -237,9 +246,10 @@ def interface_normal_vectors(tissue) -> np.ndarray:
 
 
 def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systematics=None, warnings=None,
-          counts=None) -> EstimateResult:
+          counts=None, activity=None) -> EstimateResult:
     """The posterior of (s0, sigma) for measured signature ``values`` with sampling covariance
-    ``cov`` on ``n_interface`` interface cells (the core of :func:`estimate`)."""
+    ``cov`` on ``n_interface`` interface cells (the core of :func:`estimate`); ``activity`` is the
+    activity systematic's covariance along ``model.u`` (len(u), K, K), or None."""
     warnings = list(warnings or [])
     names = model.names
     if s0 is not None and not (model.s0[0] - 1e-9 <= s0 <= model.s0[-1] + 1e-9):
@@ -248,7 +258,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     if bad:
         raise ValueError(f"{', '.join(bad)} cannot be compared with the calibration (not a finite number in the tissue "
                          "or in the calibration at this resolution): leave them out with signatures=")
-    logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0)
+    logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0, shared=activity)
     if not np.isfinite(logl).all():
         raise ValueError("the likelihood is not finite everywhere on the calibration grid (a degenerate covariance): "
                          "check the tissue's signatures and their bootstrap spread")
@@ -260,7 +270,8 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     p_value = float(chi2_dist.sf(chi2_min, dof))
     scale = max(1.0, chi2_min / dof)
     if scale > 1.0:
-        logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0, scale=scale)
+        logl, chi2 = log_likelihood(model, values, cov, n_interface, systematics=systematics, s0=s0, scale=scale,
+                                    shared=activity)
         i, j = np.unravel_index(np.argmax(logl), logl.shape)
     # marginals (flat priors in s0 and u)
     m = logl.max()
@@ -297,7 +308,8 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     # move it: a value some tension of the table gives, one beyond every tension, or one on the side
     # no tension moves it to
     mean_s0 = model.at_s0(s0_axis[i])[0][0]
-    var0 = signature_variance(model, np.diag(cov).copy(), n_interface, systematics=systematics, s0=s0_axis[i])[0, 0]
+    var0 = signature_variance(model, np.diag(cov).copy(), n_interface, systematics=systematics, s0=s0_axis[i],
+                              shared=None if activity is None else activity[0])[0, 0]
     no_tension, lo_curve, hi_curve = mean_s0[0], mean_s0.min(axis=0), mean_s0.max(axis=0)
     for k, name in enumerate(names):
         tol = RESPONSE_Z * np.sqrt(var0[k])
@@ -320,7 +332,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         sub = _submodel(model, keep)
         sl, _ = log_likelihood(sub, values[keep], cov[np.ix_(keep, keep)], n_interface,
                                systematics=None if systematics is None else np.asarray(systematics)[keep], s0=s0,
-                               scale=scale)
+                               scale=scale, shared=None if activity is None else activity[:, keep][:, :, keep])
         spost = np.exp(sl - sl.max()).sum(axis=0)
         r1, _ = summarize_1d(model.u, np.log(np.maximum(spost, 1e-300)), from_u)
         row.update({"sigma_median": r1["median"], "sigma_ci68_low": r1["ci68"][0], "sigma_ci68_high": r1["ci68"][1]})
@@ -374,7 +386,8 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
                      "s0_range": [float(model.s0[0]), float(model.s0[-1])],
                      "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])],
                      "label_path": meta.get("label_path")},
-        model=model, systematics=None if systematics is None else np.asarray(systematics, float))
+        model=model, systematics=None if systematics is None else np.asarray(systematics, float),
+        activity_covariance=activity)
 
 
 def _submodel(model: CalibrationModel, keep) -> CalibrationModel:

@@ -6,7 +6,7 @@ fine (s0, u) grid of a :class:`~.model.CalibrationModel`:
     r = m - mean(theta)
     var_k = max(bootstrap var_k, std_k(theta)^2 n_cal(theta) / n) + sem_k(theta)^2 + syst_k^2
             + interp_k^2
-    Sigma = S^2 D R D,  D = diag(sqrt(var)),  R = (1 - SHRINK) R_boot + SHRINK I
+    Sigma = S^2 (D R D + C(u)),  D = diag(sqrt(var)),  R = (1 - SHRINK) R_boot + SHRINK I
     log L = -1/2 r^T Sigma^-1 r - 1/2 log det Sigma
 
 The sampling variance is the larger of the tissue's own bootstrap and the calibration's
@@ -14,7 +14,8 @@ snapshot scatter rescaled to the number of interface cells measured (the bootstr
 cells as independent and can underestimate it; the rescaled scatter includes the correlations
 of neighbouring cells in the model); the calibration mean's own error and any systematic error
 of the measurement (e.g. voxelisation) and the interpolation error of the calibration surfaces
-add to it. The correlation between signatures is that of the bootstrap, shrunk towards
+add to it. C(u) is a systematic covariance that keeps its own correlations between signatures
+(the tissue's unknown activity, which moves them together; zero when not asked for). The correlation between signatures is that of the bootstrap, shrunk towards
 independence. S^2 = max(1, chi2_min / dof) is the scale factor of signatures that disagree with
 each other (the Particle Data Group's rule for inconsistent measurements): where the best fit is
 worse than the stated errors allow, every error is scaled up until it is not. The prior is flat
@@ -32,21 +33,27 @@ SHRINK = 0.2
 DETECTION_DCHI2 = 3.841
 
 
-def signature_variance(model, boot_var, n_interface, *, systematics=None, s0=None):
+def signature_variance(model, boot_var, n_interface, *, systematics=None, s0=None, shared=None):
     """Variance of each signature about the calibration mean on the model's grid (shaped like
     ``model.mean``, or its one-s0 slice with ``s0`` given): the tissue's sampling variance or the
     model's tissue-to-tissue spread for ``n_interface`` interface cells, whichever is larger, plus
-    the error of the calibration mean, the systematics and the interpolation error."""
+    the error of the calibration mean, the systematics, the interpolation error and the diagonal
+    of a ``shared`` systematic covariance (see :func:`log_likelihood`)."""
     K = len(boot_var)
     _, std, sem, ncal = (model.mean, model.std, model.sem, model.n_cal) if s0 is None else model.at_s0(s0)
     syst = np.zeros(K) if systematics is None else np.asarray(systematics, float)
     interp = np.zeros(K) if model.interp_sd is None else np.asarray(model.interp_sd, float)
-    return np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2 + interp**2
+    var = np.maximum(boot_var, std**2 * (ncal[..., None] / float(n_interface))) + sem**2 + syst**2 + interp**2
+    if shared is not None:
+        var = var + np.diagonal(shared, axis1=-2, axis2=-1)
+    return var
 
 
-def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None, scale=1.0):
+def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0=None, scale=1.0, shared=None):
     """log L on the model's grid: (len(s0 grid), len(u)) or, with ``s0`` given, (1, len(u)).
-    ``scale`` multiplies the whole covariance (the scale factor of inconsistent signatures)."""
+    ``scale`` multiplies the whole covariance (the scale factor of inconsistent signatures).
+    ``shared`` (len(u), K, K) is a systematic covariance along u with its own correlations (the
+    activity's, :func:`~.systematics.activity_covariance`), added to the covariance as it is."""
     values = np.asarray(values, float)
     K = len(values)
     boot_var = np.diag(boot_cov).copy()
@@ -59,6 +66,8 @@ def log_likelihood(model, values, boot_cov, n_interface, *, systematics=None, s0
     var = signature_variance(model, boot_var, n_interface, systematics=systematics, s0=s0)
     D = np.sqrt(var * scale)
     cov = D[..., :, None] * R * D[..., None, :]
+    if shared is not None:
+        cov = cov + scale * np.asarray(shared, float)
     r = values - mean
     sol = np.linalg.solve(cov, r[..., None])[..., 0]
     chi2 = np.einsum("...k,...k->...", r, sol)

@@ -72,6 +72,9 @@ class EstimateResult:
         chi2 of the best fit, its degrees of freedom, p-value, ``consistent`` (p >= 0.01).
         Below p = :data:`UNLIKE_MODEL_P` the :attr:`verdict` is ``unlike_model``.
     warnings : list of str
+    activity_covariance : (len(u), K, K) ndarray or None
+        The activity systematic's covariance along the tension axis that the error budget
+        included (``estimate(..., activity="unknown")``), None when it was left out.
     model_free : DataFrame or None
         The model-free readings of the tissue (:func:`hitgeom.measure.model_free_readings`):
         each with its value, interval and how it moves with tension.
@@ -99,6 +102,7 @@ class EstimateResult:
     calibration: dict
     model: object = field(repr=False, default=None)
     systematics: np.ndarray | None = None
+    activity_covariance: np.ndarray | None = field(repr=False, default=None)
     model_free: pd.DataFrame | None = None
     tense_readings: tuple = ()
 
@@ -172,7 +176,8 @@ class EstimateResult:
                           "sigma_interpolation": f"log10(sigma + {SIGMA_FLOOR})"},
                 "n_interface_cells": self.n_interface_cells, "counts": self.counts,
                 "signatures": per, "consistency": self.consistency, "warnings": self.warnings,
-                "calibration": self.calibration, "model_free": model_free_record(self.model_free)}
+                "calibration": self.calibration, "activity_systematic": self.activity_covariance is not None,
+                "model_free": model_free_record(self.model_free)}
 
     def report(self) -> str:
         """The estimate as text (what ``hitgeom estimate`` prints): the statement; sigma and s0
@@ -235,8 +240,12 @@ class EstimateResult:
             ax.plot(x, mean[0, :, k], color="C0", label=f"calibration, s0 = {self.s0['map']:.2f}")
             ax.fill_between(x, mean[0, :, k] - band[:, k], mean[0, :, k] + band[:, k], color="C0", alpha=0.25)
             v, sd = self.values[k], np.sqrt(self.covariance[k, k])
-            syst = 0.0 if self.systematics is None else float(self.systematics[k])
-            tot = np.sqrt(sd**2 + syst**2)
+            syst2 = 0.0 if self.systematics is None else float(self.systematics[k]) ** 2
+            if self.activity_covariance is not None:  # at the estimate's tension
+                j = int(np.argmin(np.abs(self.sigma_grid - self.sigma["median"])))
+                syst2 += float(self.activity_covariance[j, k, k])
+            syst = np.sqrt(syst2)
+            tot = np.sqrt(sd**2 + syst2)
             if syst > 0:
                 ax.axhspan(v - tot, v + tot, color="C3", alpha=0.12, label="+ systematic")
             ax.axhspan(v - sd, v + sd, color="C3", alpha=0.25)
