@@ -192,6 +192,9 @@ class EstimateResult:
             lines.append(f"s0: {s0['map']:.3f} (given)" if s0["given"] else
                          f"s0: MAP {s0['map']:.3f}, 68 % [{s0['ci68'][0]:.3f}, {s0['ci68'][1]:.3f}] (from the data)")
         lines.append(f"consistency of the signatures: chi2 = {c['chi2']:.1f} for {c['dof']} dof (p = {c['p_value']:.2g})")
+        lines.append("intervals include the tissue's unknown activity (its systematic; --activity table leaves it out)"
+                     if self.activity_covariance is not None else
+                     "intervals assume the tissue's activity is the calibration's (no activity systematic)")
         per = self.per_signature
         cols = ["signature", "value", "calibrated_no_tension", "departure_z", "response", "sigma_median"]
         tab = per[[k for k in cols if k in per]].rename(columns={"calibrated_no_tension": "no_tension",
