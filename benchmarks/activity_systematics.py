@@ -2,11 +2,13 @@
 
 Usage:
     python benchmarks/activity_systematics.py [--baseline sim/campaigns/steady]
-        [--variants sim/campaigns/activity] [--min-variants 4] [--write]
+        [--variants sim/campaigns/activity] [--calibration DIR] [--min-variants 1] [--write]
 
-Prints every signature's shift by every variant (paired runs, window means) and the activity
-systematic's sd per signature at each tension with enough variants; ``--write`` stores the
-covariances in ``hitgeom/data/files/activity_systematics.json``, which
+Prints every signature's shift by every variant (paired runs, window means) and, at each tension
+with at least ``--min-variants`` variants, the activity systematic's sd per signature: the raw
+root-mean-square shift, the run-to-run noise taken off (from the between-run ratio of the
+calibration table, default the shipped one) and what is left; ``--write`` stores the covariances
+in ``hitgeom/data/files/activity_systematics.json``, which
 ``hitgeom.estimate.estimate(..., activity="unknown")`` (the default) reads.
 """
 
@@ -27,7 +29,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default="sim/campaigns/steady")
     ap.add_argument("--variants", default="sim/campaigns/activity")
-    ap.add_argument("--min-variants", type=int, default=4)
+    ap.add_argument("--calibration", default=None, help="table whose between-run ratio measures run-to-run noise")
+    ap.add_argument("--min-variants", type=int, default=1)
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     import json
@@ -35,11 +38,17 @@ def main(argv=None):
     shifts = paired_shifts(args.baseline, args.variants)
     print(shifts.pivot_table(index=["sigma", "signature"], columns="variant", values="shift").to_string(
         float_format=lambda x: f"{x:+.4f}"))
-    doc = activity_systematics(shifts, min_variants=args.min_variants)
+    from hitgeom.estimate import CalibrationModel, load_calibration
+
+    names = list(dict.fromkeys(shifts["signature"]))
+    model = CalibrationModel.from_table(load_calibration(args.calibration, names), names)
+    ratio = None if model.between_ratio is None else dict(zip(names, map(float, model.between_ratio)))
+    doc = activity_systematics(shifts, between_ratio=ratio, min_variants=args.min_variants)
     for p in doc["points"]:
         sd = np.sqrt(np.diag(np.asarray(p["covariance"])))
-        print(f"s0 = {p['s0']:g}, sigma = {p['sigma']:g} ({p['n_variants']} variants): sd",
-              ", ".join(f"{k} {v:.4f}" for k, v in zip(doc["signatures"], sd)))
+        print(f"s0 = {p['s0']:g}, sigma = {p['sigma']:g} ({', '.join(p['variants'])}): sd (raw, noise, kept)")
+        for k, a, b, c in zip(doc["signatures"], p["raw_sd"], p["noise_sd"], sd):
+            print(f"    {k:30s} {a:.4f} {b:.4f} {c:.4f}")
     if args.write:
         doc = {"command": "python benchmarks/activity_systematics.py " + shlex.join(sys.argv[1:] if argv is None else argv),
                **doc}

@@ -79,6 +79,23 @@ def test_paired_runs_give_the_shifts_and_their_covariance(tmp_path):
     assert activity_systematics(got, min_variants=4)["points"] == []
 
 
+def test_run_to_run_noise_is_taken_off_the_shifts(tmp_path):
+    names = ("registry", "delta_z")
+    _write_campaign(tmp_path / "steady", {(5.5, 0.6): {"registry": 0.98, "delta_z": 0.05}})
+    for name, (dr, dz) in {"big": (-0.03, 0.0005), "small": (0.004, -0.0004)}.items():
+        _write_campaign(tmp_path / "activity" / name, {(5.5, 0.6): {"registry": 0.98 + dr, "delta_z": 0.05 + dz}})
+    shifts = paired_shifts(tmp_path / "steady", tmp_path / "activity", names)
+    w = 1e-6  # the snapshots' variance in every run's window (noise -1e-3, +1e-3, 0)
+    assert np.allclose(shifts.within_var, w)
+    ratio = {"registry": 2.0, "delta_z": 200.0}  # noise: 2 * ratio * w = 4e-6 and 4e-4 (sd 0.002, 0.02)
+    (p,) = activity_systematics(shifts, between_ratio=ratio)["points"]
+    kept = np.array([[-np.sqrt(0.03**2 - 4e-6), 0.0], [np.sqrt(0.004**2 - 4e-6), 0.0]])  # delta_z is all noise
+    np.testing.assert_allclose(p["covariance"], kept.T @ kept / 2, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(p["noise_sd"], [0.002, 0.02])
+    C = np.asarray(p["covariance"])
+    assert np.all(np.linalg.eigvalsh(C) >= -1e-15) and np.all(np.diag(C) <= np.asarray(p["raw_sd"]) ** 2)
+
+
 def test_the_covariance_is_interpolated_in_u_and_held_beyond(tmp_path, monkeypatch):
     A = np.array([[4.0, 1.0], [1.0, 2.0]])
     B = np.array([[1.0, 0.0], [0.0, 9.0]])
