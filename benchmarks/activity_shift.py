@@ -8,10 +8,11 @@ Every activity variant's run (``VARIANTS/NAME/runs/*.json``, v0 or D_r other tha
 paired with the baseline campaign's run at the same (s0, sigma, replicate): the same start and
 noise stream, only the activity differs. For each stored state of both runs
 (``work/RUN_ID/snapshot_K.npz``) sigma is estimated on the exact tessellation against the
-calibration table (default: the shipped one). Writes one row per state (``--out``) and prints,
-per variant and point, the median estimate of the baseline and of the variant, the shift in
-u = log10(sigma + 0.01) and the baseline's median 95 % half-width in u: a shift larger than the
-half-width moves the estimate by more than its interval.
+calibration table (default: the shipped one), without the activity systematic
+(``activity="table"``) and with it (``unknown_*`` columns). Writes one row per state (``--out``)
+and prints, per variant and point, the median estimate of the baseline and of the variant, the
+shift in u = log10(sigma + 0.01) and the baseline's median 95 % half-width in u (both without the
+term): a shift larger than the half-width moves the estimate by more than its interval.
 """
 
 from __future__ import annotations
@@ -34,9 +35,13 @@ def _estimate(state, table):
 
     with np.load(state) as d:
         pts, types, box = d["positions"], d["types"].astype(int), d["box"]
-    res = estimate(measure.Tissue.from_tessellation(tessellate(pts, box), types), calibration=table, progress=False)
+    tissue = measure.Tissue.from_tessellation(tessellate(pts, box), types)
+    res = estimate(tissue, calibration=table, activity="table", progress=False)
     s = res.sigma
-    return {"sigma_median": s["median"], "ci95_low": s["ci95"][0], "ci95_high": s["ci95"][1], "s0_map": res.s0["map"]}
+    unk = estimate(tissue, calibration=table, activity="unknown", progress=False).sigma
+    return {"sigma_median": s["median"], "ci95_low": s["ci95"][0], "ci95_high": s["ci95"][1], "s0_map": res.s0["map"],
+            "unknown_sigma_median": unk["median"], "unknown_ci95_low": unk["ci95"][0],
+            "unknown_ci95_high": unk["ci95"][1]}
 
 
 def _runs(root: Path) -> dict:
