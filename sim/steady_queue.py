@@ -4,8 +4,9 @@
 
 runs, each stage resuming what an earlier call left: the campaign's three s0 = 5.5 points
 (sigma = 0.1, 0.6, 2.4, replicate 0); the four activity variants at sigma = 0.6, then at 0.1 and
-2.4 (replicate 0); replicate 0 of every grid point; every replicate; the variants' second
-replicates. Results go to sim/campaigns/ (``keep_work``: the checkpoints stay, so a later, stricter
+2.4 (replicate 0); replicate 0 of every grid point; replicate 0 of the held-out runs
+(sim/validation_steady.toml, for the acceptance test on a one-replicate table); every replicate;
+the held-out runs' second replicates; the variants' second replicates. Results go to sim/campaigns/ (``keep_work``: the checkpoints stay, so a later, stricter
 protocol can extend a run); commit them as they land. A stage that fails is reported and the
 queue goes on.
 """
@@ -38,7 +39,9 @@ def main(workers: int = 1) -> None:
         for v in VARIANTS:
             stage(f"sim/activity/{v}.toml", f"sim/campaigns/activity/{v}", workers, replicates=1, **sub)
     stage("sim/calibration_steady.toml", "sim/campaigns/steady", workers, replicates=1)
+    stage("sim/validation_steady.toml", "sim/campaigns/validation", workers, replicates=1)
     stage("sim/calibration_steady.toml", "sim/campaigns/steady", workers)
+    stage("sim/validation_steady.toml", "sim/campaigns/validation", workers)
     for v in VARIANTS:
         stage(f"sim/activity/{v}.toml", f"sim/campaigns/activity/{v}", workers)
 
