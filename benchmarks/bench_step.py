@@ -13,9 +13,10 @@ one thread.
 
 ``--modes periodic`` (not in the default modes) times the periodic triangulation of the originals
 (``hitgeom.geometry.periodic.PeriodicEngine``, ``SimParams(engine="periodic")``): its
-"full rebuilds" are fresh builds after a failed flip repair, "local rebuilds" the moves it split
-in halves. ``--passes`` then also prints, per size, the median time of each of its passes on the
-final state of the timed steps (ms).
+"full rebuilds" are fresh builds after a failed repair, "local rebuilds" the regions it
+re-triangulated where flips could not mend the triangulation (the moves it split in halves
+because that failed are printed after the table). ``--passes`` then also prints, per size, the
+median time of each of its passes on the final state of the timed steps (ms).
 """
 
 from __future__ import annotations
@@ -93,7 +94,8 @@ def main(argv=None):
         for mode, _, c in rows:
             if c is not None:
                 why = rows_reasons[mode]
-                print(f"<!-- N = {n} {mode}: why repairs gave up: {why or 'never'} -->", flush=True)
+                halves = f"; moves bisected {c['bisections']}" if mode == "periodic" else ""
+                print(f"<!-- N = {n} {mode}: why repairs gave up: {why or 'never'}{halves} -->", flush=True)
         if "periodic" in args.modes and args.passes:
             print(f"<!-- N = {n} periodic passes (ms): "
                   + ", ".join(f"{k} {v:.3f}" for k, v in passes.items()) + " -->", flush=True)
@@ -105,7 +107,7 @@ def _counters(engine):
         return None
     c = engine.counters
     return {"full_rebuilds": c["full_rebuilds"], "local_rebuilds": c["local_rebuilds"], "flips": c["flips"],
-            "unfolded": c.get("unfolded", 0)}
+            "unfolded": c.get("unfolded", 0), "bisections": c.get("bisections", 0)}
 
 
 def _periodic_passes(engine, s, p, repeats=30):

@@ -77,9 +77,12 @@ def main(argv=None):
             print(f"two fresh builds (points in another order): force difference max {max(rel_fresh):.1e}, "
                   f"median {np.median(rel_fresh):.1e} of the largest force")
         # each loop calls the engine twice (the comparison, then the step on the same points)
-        print(f"engine calls {c['steps']}: repaired by flips {c['repairs']}, rebuilt {c['full_rebuilds']} (the first "
+        print(f"engine calls {c['steps']}: repaired {c['repairs']}, rebuilt {c['full_rebuilds']} (the first "
               f"build included), handed over {c['handed_over']}; flips per step {c['flips'] / args.steps:.0f}; "
+              f"regions re-triangulated {c['local_rebuilds']}, moves bisected {c['bisections']}; "
               f"why repairs gave up: {kt.reasons or 'never'}")
+        worst = np.argsort(rel)[::-1][:5]
+        print("largest force differences at steps " + ", ".join(f"{i} ({rel[i]:.1e})" for i in worst))
         return
     # each loop calls the engine twice (the comparison, then the step on the same points)
     print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "

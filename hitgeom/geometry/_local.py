@@ -56,7 +56,7 @@ MAX_REGION = 100000
 
 
 @njit(cache=True, inline="always")
-def _grown(arr, n):
+def grown(arr, n):
     """``arr`` with room for more than ``n`` entries (doubled when full)."""
     if n < arr.shape[0]:
         return arr
@@ -66,13 +66,13 @@ def _grown(arr, n):
 
 
 @njit(cache=True, inline="always")
-def _add_vertex(verts, home, nv, v, t, vmark, stamp):
-    """Append vertex v (held by tetrahedron t) unless it is marked already (or a super-vertex,
-    whose star is the whole hull)."""
-    if vmark[v] != stamp and v >= 4:
+def _add_vertex(verts, home, nv, v, t, vmark, stamp, first):
+    """Append vertex v (held by tetrahedron t) unless it is marked already (or below ``first``:
+    a super-vertex, whose star is the whole hull)."""
+    if vmark[v] != stamp and v >= first:
         vmark[v] = stamp
-        verts = _grown(verts, nv)
-        home = _grown(home, nv)
+        verts = grown(verts, nv)
+        home = grown(home, nv)
         verts[nv] = v
         home[nv] = t
         nv += 1
@@ -80,11 +80,15 @@ def _add_vertex(verts, home, nv, v, t, vmark, stamp):
 
 
 @njit(cache=True)
-def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
-    """Tetrahedra of the stars of the seeds' vertices (grown ``rings`` times), as an array;
-    the stars of super-vertices are not grown. Marks them ``in_r[t] = stamp``; ``smark`` marks
-    the tetrahedra of each star as it is walked (token ``stamp * STAR_TOKENS + star``). Returns
-    ``(R, r)``, r = -1 past MAX_REGION tetrahedra."""
+def star_region(S, NB, seeds, rings, in_r, stamp, vmark, smark, first):
+    """The tetrahedra around the ``seeds``, as an array: with their face neighbours (``rings`` =
+    0), or the stars of their vertices grown ``rings`` times; the stars of vertices below
+    ``first`` (the super-vertices of a Bowyer-Watson triangulation: 4; 0 where there are none)
+    are not grown, and hull faces (-1) are not crossed. Marks them ``in_r[t] = stamp``; ``vmark``
+    marks the vertices taken and ``smark`` the tetrahedra of each star as it is walked (token
+    ``stamp * STAR_TOKENS + star``). Returns ``(R, r)``, r = -1 past MAX_REGION tetrahedra.
+
+    Used by this module's repair and by :mod:`._periodic_local`."""
     R = np.empty(256, dtype=np.int64)
     r = 0
     if rings == 0:  # the seeds and their face neighbours only (a sliver and its four)
@@ -95,7 +99,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
                     continue
                 if in_r[t] != stamp:
                     in_r[t] = stamp
-                    R = _grown(R, r)
+                    R = grown(R, r)
                     R[r] = t
                     r += 1
         return R[:r], r
@@ -104,7 +108,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
     nv = 0
     for s in seeds:
         for x in range(4):
-            verts, home, nv = _add_vertex(verts, home, nv, S[s, x], s, vmark, stamp)
+            verts, home, nv = _add_vertex(verts, home, nv, S[s, x], s, vmark, stamp, first)
     first = 0
     queue = np.empty(256, dtype=np.int64)
     for ring in range(rings):
@@ -119,7 +123,7 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
             smark[t0] = token
             if in_r[t0] != stamp:
                 in_r[t0] = stamp
-                R = _grown(R, r)
+                R = grown(R, r)
                 R[r] = t0
                 r += 1
             queue[tail] = t0
@@ -142,12 +146,12 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
                     if smark[n] == token:  # visited in this star
                         continue
                     smark[n] = token
-                    queue = _grown(queue, tail)
+                    queue = grown(queue, tail)
                     queue[tail] = n
                     tail += 1
                     if in_r[n] != stamp:
                         in_r[n] = stamp
-                        R = _grown(R, r)
+                        R = grown(R, r)
                         R[r] = n
                         r += 1
             if r > MAX_REGION:
@@ -157,12 +161,13 @@ def _region(S, NB, seeds, rings, in_r, stamp, vmark, smark):
             for i in range(r):
                 t = R[i]
                 for x in range(4):
-                    verts, home, nv = _add_vertex(verts, home, nv, S[t, x], t, vmark, stamp)
+                    verts, home, nv = _add_vertex(verts, home, nv, S[t, x], t, vmark, stamp, first)
     return R[:r], r
 
 
 @njit(cache=True)
-def _key(a, b, c, m):
+def face_key(a, b, c, m):
+    """One integer for the unordered triple (a, b, c) of vertices below m."""
     if a > b:
         a, b = b, a
     if b > c:
@@ -204,7 +209,7 @@ def retriangulate(V, S, NB, C, R2, n_tets, seeds, tmark, vmark, smark, stamp):
         done[i] = True
         while True:  # gather the seeds inside the cluster's region
             stamp += 2
-            _, r = _region(S, NB, cluster[:nc], 1, tmark, stamp, vmark, smark)
+            _, r = star_region(S, NB, cluster[:nc], 1, tmark, stamp, vmark, smark, 4)
             if r <= 0:
                 break
             grew = False
@@ -265,7 +270,7 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, smark, stamp, pen
     m_v = V.shape[0]
     empty = np.empty(0, dtype=np.int64)
     in_r = tmark
-    R, r = _region(S, NB, seeds, rings, in_r, stamp, vmark, smark)
+    R, r = star_region(S, NB, seeds, rings, in_r, stamp, vmark, smark, 4)
     if r <= 0:
         return FAIL_CAPACITY, n_tets, empty
     # vertices of the region (global ids); local number 4 + position
@@ -311,7 +316,7 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, smark, stamp, pen
                 if x != k:
                     f[q] = S[t, x]
                     q += 1
-            keys[nb_] = _key(f[0], f[1], f[2], m_v)
+            keys[nb_] = face_key(f[0], f[1], f[2], m_v)
             nb_ += 1
     order = np.argsort(keys[:nb_])
     skeys = keys[:nb_][order]
@@ -362,7 +367,7 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, smark, stamp, pen
                 if x != k:
                     g[q] = W[SL[T, x] - 4]
                     q += 1
-            key = _key(g[0], g[1], g[2], m_v)
+            key = face_key(g[0], g[1], g[2], m_v)
             pos = np.searchsorted(skeys, key)
             if pos >= nb_ or skeys[pos] != key:
                 continue

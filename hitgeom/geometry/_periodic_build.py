@@ -403,7 +403,6 @@ def sphere_violations(X, box, V, O, H, R2, K, nc, rtol):
     of its own vertex). Returns
     the number of violating tetrahedra and the largest relative violation ``1 - d^2 / R2``.
     """
-    n = X.shape[0]
     xw, w = wrap_points(X, box)
     counts, order = bin_points(xw, box, nc)
     n_bad = 0

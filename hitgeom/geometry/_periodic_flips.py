@@ -13,6 +13,11 @@ apices (where that segment crosses the face); a 3-2 flip replaces the three tetr
 edge of degree three by two on the triangle of their other vertices. A 3-2 flip frees a slot,
 which the next 2-3 flip takes; the slots still free at the end are filled with the last
 tetrahedra, so rows ``0 .. K-1`` are the live ones.
+
+What flips cannot mend (a tetrahedron turned inside out that no single flip unfolds, a face
+that no 2-3 / 3-2 flip removes) is cut out with its surroundings and filled with the Delaunay
+tetrahedra of its own vertices (:mod:`._periodic_local`); :func:`repair` journals what it
+changes where that may be needed, so that a failure can be undone.
 """
 
 from __future__ import annotations
@@ -20,10 +25,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _periodic_local as PL
 from ._bowyer_watson import morton_order
-from ._periodic_build import local_index, translation, vertex_position
-from ._periodic_voronoi import _local_edge
-from ._simplex import _cross
+from ._periodic_build import translation, vertex_position
+from ._simplex import _cross, local_edge, local_index
 
 OK = 0
 #: faces are left violated that no flip removes (a degenerate flip, an edge of degree > 3, a flip
@@ -38,6 +43,8 @@ FAIL_INVERTED = 5
 INSPHERE_RTOL = 1e-12
 #: relative orientation (6 V / longest edge^3) under which a tetrahedron counts as flat
 FLAT = 1e-12
+#: rounds of local re-triangulation of what the Delaunay flips leave, each followed by flips
+MAX_LOCAL_ROUNDS = 4
 
 
 @njit(cache=True, inline="always")
@@ -144,7 +151,7 @@ def _edge_slot(V, t, u, v):
     """The local edge index (numbering of ._simplex) of the edge u-v of t."""
     lu = local_index(V, t, u)
     lv = local_index(V, t, v)
-    return _local_edge(min(lu, lv), max(lu, lv))
+    return local_edge(min(lu, lv), max(lu, lv))
 
 
 @njit(cache=True, inline="always")
@@ -505,32 +512,88 @@ def _unfold(X, box, V, O, NB, NF, C, R2, t, free, n_free, K, dead, wv, wo, ext, 
     return 0, n_free, K, (-1, -1, -1)
 
 
+@njit(cache=True, inline="always")
+def _log_tet(V, O, NB, NF, E, w, K0, jt):
+    """Journal tetrahedron w before it changes, unless journaled already or new in this repair
+    (slots from K0 on are dropped by a rollback). The caller has made room (:func:`_tet_room`)."""
+    jmark, jslot, jV, jO, jNB, jNF, jE, jn = jt
+    if w < 0 or w >= K0 or jmark[w]:
+        return
+    q = jn[0]
+    jmark[w] = True
+    jslot[q] = w
+    for x in range(4):
+        jV[q, x] = V[w, x]
+        jNB[q, x] = NB[w, x]
+        jNF[q, x] = NF[w, x]
+        for d in range(3):
+            jO[q, x, d] = O[w, x, d]
+    for e in range(6):
+        jE[q, e] = E[w, e]
+    jn[0] = q + 1
+
+
 @njit(cache=True)
 def _log_ring(V, O, NB, NF, E, t, K0, jt):
     """Journal t, its neighbours and theirs (every tetrahedron an unfolding flip of t can
-    change) that are not journaled yet. False if the journal is full."""
-    jmark, jslot, jV, jO, jNB, jNF, jE, jn = jt
+    change: at most 21 rows, for which the caller has made room)."""
     for i in range(5):
         u = t if i == 0 else NB[t, i - 1]
         for j in range(5):
-            w = u if j == 0 else NB[u, j - 1]
-            if w < 0 or w >= K0 or jmark[w]:
-                continue
-            q = jn[0]
-            if q >= jslot.shape[0]:
-                return False
-            jmark[w] = True
-            jslot[q] = w
-            for x in range(4):
-                jV[q, x] = V[w, x]
-                jNB[q, x] = NB[w, x]
-                jNF[q, x] = NF[w, x]
-                for d in range(3):
-                    jO[q, x, d] = O[w, x, d]
-            for e in range(6):
-                jE[q, e] = E[w, e]
-            jn[0] = q + 1
-    return True
+            _log_tet(V, O, NB, NF, E, u if j == 0 else NB[u, j - 1], K0, jt)
+
+
+@njit(cache=True, inline="always")
+def _flip_log(V, O, NB, NF, E, t, n, m, ext, K0, jt):
+    """Journal the tetrahedra a Delaunay flip changes: t, n, m (-1 for a 2-3 flip) and the outer
+    neighbours ``ext``, which are relinked (the caller has made room)."""
+    _log_tet(V, O, NB, NF, E, t, K0, jt)
+    _log_tet(V, O, NB, NF, E, n, K0, jt)
+    _log_tet(V, O, NB, NF, E, m, K0, jt)
+    for i in range(ext.shape[0]):
+        _log_tet(V, O, NB, NF, E, ext[i], K0, jt)
+
+
+@njit(cache=True)
+def _tet_room(jt, need):
+    """The tetrahedron journal with room for ``need`` more rows (doubled when short)."""
+    jmark, jslot, jV, jO, jNB, jNF, jE, jn = jt
+    n = jn[0]
+    if n + need <= jslot.shape[0]:
+        return jt
+    c = max(2 * jslot.shape[0], n + need)
+    s2 = np.empty(c, dtype=np.int64)
+    V2 = np.empty((c, 4), dtype=np.int64)
+    O2 = np.empty((c, 4, 3), dtype=np.int8)
+    NB2 = np.empty((c, 4), dtype=np.int64)
+    NF2 = np.empty((c, 4), dtype=np.int8)
+    E2 = np.empty((c, 6), dtype=np.int64)
+    s2[:n] = jslot[:n]
+    V2[:n] = jV[:n]
+    O2[:n] = jO[:n]
+    NB2[:n] = jNB[:n]
+    NF2[:n] = jNF[:n]
+    E2[:n] = jE[:n]
+    return (jmark, s2, V2, O2, NB2, NF2, E2, jn)
+
+
+@njit(cache=True)
+def _facet_room(jf, need):
+    """The facet journal with room for ``need`` more entries (doubled when short)."""
+    jon, jfs, jFE, jfi, jfv, jfn = jf
+    n = jfn[0]
+    if n + need <= jfs.shape[0]:
+        return jf
+    c = max(2 * jfs.shape[0], n + need)
+    fs2 = np.empty(c, dtype=np.int64)
+    FE2 = np.empty((c, 5), dtype=np.int64)
+    fi2 = np.empty(c, dtype=np.int64)
+    fv2 = np.empty(c, dtype=np.int64)
+    fs2[:n] = jfs[:n]
+    FE2[:n] = jFE[:n]
+    fi2[:n] = jfi[:n]
+    fv2[:n] = jfv[:n]
+    return (jon, fs2, FE2, fi2, fv2, jfn)
 
 
 @njit(cache=True)
@@ -560,40 +623,380 @@ def _rollback(V, O, NB, NF, E, FE, ffree, fstate, fstate0, jt, jf):
 
 
 @njit(cache=True)
-def repair(X, box, V, O, NB, NF, et, K, max_flips):
-    """Flip the periodic triangulation of the moved points ``X`` Delaunay again.
+def _write_region(X, box, V, O, NB, NF, C, R2, dead, free, n_free, K, R, pl, et):
+    """Replace the region ``R`` by the filling ``pl`` of :func:`._periodic_local.plan`.
 
-    Every circumsphere is recomputed. Tetrahedra the move turned inside out are first flipped
-    away where one 2-3 or 3-2 flip makes everything around them positive (:func:`_unfold`). If
-    one is left (or a tetrahedron is flat), the repair undoes those flips and stops
-    (FAIL_INVERTED): they are journaled, so the arrays are then the triangulation as it was
-    before the call (K included), and the caller can make the move in shorter parts. Then faces
-    whose neighbour's apex lies inside the sphere are flipped away, by a 2-3 flip where the
-    segment between the two apices crosses the face and a 3-2 flip where it passes beside an
-    edge of degree three (the three tetrahedra around it the same translates seen from every
-    side), each with the link condition of :mod:`._flips`. Faces that no such flip removes (a
-    degenerate flip, an edge of degree > 3) are passed over and make the repair fail at the end
-    if still violated (FAIL_STUCK); the arrays are then a triangulation combinatorially, not a
-    Delaunay one, and the caller rebuilds.
+    The new tetrahedra take R's slots, then free ones, then new ones at K (the caller has checked
+    the capacity); R's slots left over are freed. Each is written in its local vertex order
+    (positive in the region's frame) with canonical offsets, glued to the others and to the
+    outside, its edges given their old facet slots or new ones (the old edges that are gone freed),
+    and its circumsphere stored. Returns ``(ok, free, n_free, K, slots)``: ok is False when a new
+    tetrahedron is flat in its own frame."""
+    _, wv, wo, TL, TN, TF, TE, bo, bj, ea, eb, freed = pl
+    r = R.shape[0]
+    m = TL.shape[0]
+    E, FE, ffree, fstate, jf = et
+    gid = np.empty(m, dtype=np.int64)
+    for qi in range(m):
+        if qi < r:
+            gid[qi] = R[qi]
+        else:
+            T, n_free, K = _take_slot(free, n_free, K)
+            gid[qi] = T
+        dead[gid[qi]] = False
+    if m < r:
+        if n_free + r - m > free.shape[0]:
+            g = np.empty(2 * (n_free + r - m), dtype=np.int64)
+            g[:n_free] = free[:n_free]
+            free = g
+        for i in range(m, r):
+            s = R[i]
+            dead[s] = True
+            R2[s] = -1.0
+            free[n_free] = s
+            n_free += 1
+    for f in freed:
+        _free_facet(FE, ffree, fstate, f, jf)
+    fnew = np.empty(ea.shape[0], dtype=np.int64)
+    for j in range(ea.shape[0]):
+        fnew[j] = _new_facet(FE, ffree, fstate, wv, wo, ea[j], eb[j], jf)
+    for qi in range(m):
+        G = gid[qi]
+        a = TL[qi, 0]
+        for x in range(1, 4):
+            if wv[TL[qi, x]] < wv[a]:
+                a = TL[qi, x]
+        for x in range(4):
+            q = TL[qi, x]
+            V[G, x] = wv[q]
+            for d in range(3):
+                O[G, x, d] = wo[q, d] - wo[a, d]
+    for qi in range(m):
+        G = gid[qi]
+        for k in range(4):
+            tn = TN[qi, k]
+            if tn < 0:
+                _glue(NB, NF, G, k, bo[-1 - tn], bj[-1 - tn])
+            else:
+                NB[G, k] = gid[tn]
+                NF[G, k] = TF[qi, k]
+        for e in range(6):
+            te = TE[qi, e]
+            E[G, e] = te if te >= 0 else fnew[-1 - te]
+    ok = True
+    for qi in range(m):
+        ok &= sphere(X, box, V, O, C, R2, gid[qi])
+    return ok, free, n_free, K, gid
 
-    ``et = (E, FE, ffree, fstate)`` is the edge table of :mod:`._periodic_voronoi` (facet slot
-    of every local edge, the facets' cells and shifts, the freed slots and ``fstate`` = (number
-    freed, next unused)), kept up to date by every flip.
 
-    Returns ``(status, K, n_flips23, n_flips32)``.
+@njit(cache=True)
+def _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, status, n23, n32):
+    """Give up a journaled repair: the arrays back to what they were before it (K0 live
+    tetrahedra), the result ``(status, K0, n23, n32, 0)`` of :func:`repair`. Should the facet
+    journal have overflowed (the callers make room, so it does not), nothing can be undone: the
+    arrays are compacted and FAIL_STUCK makes the caller rebuild."""
+    E, FE, ffree, fstate, jf = et
+    if jf[0][1]:
+        return FAIL_STUCK, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, 0
+    _rollback(V, O, NB, NF, E, FE, ffree, fstate, fstate0, jt, jf)
+    return status, K0, n23, n32, 0
+
+
+#: a local re-triangulation failed for want of room (the caller grows the arrays)
+_LOCAL_CAPACITY = -1
+#: a region was written whose new tetrahedron is flat in its own frame (the arrays changed)
+_LOCAL_WRITTEN_FLAT = -2
+
+
+@njit(cache=True)
+def _fill(X, box, V, O, NB, NF, C, R2, dead, free, n_free, K, K0, group, rings, ws, et, jt, journal):
+    """Re-triangulate the region around the tetrahedra ``group`` (:func:`._periodic_local.region`
+    with ``rings``), journaled first with ``journal``. Returns ``(status, free, n_free, K, slots,
+    stamp, jt, et)``: status OK (the region's tetrahedra, marked ``stamp`` in the workspace's
+    tetrahedron marks, are replaced by ``slots``), a FAIL_* of :mod:`._periodic_local` (nothing
+    changed), ``_LOCAL_CAPACITY`` (nothing changed) or ``_LOCAL_WRITTEN_FLAT``."""
+    tmark, smark, ridx, vmark, vloc, st = ws
+    E = et[0]
+    empty = np.empty(0, dtype=np.int64)
+    st[0] += 2
+    stamp = st[0]
+    R, rr = PL.region(V, NB, group, rings, tmark, stamp, vmark, smark)
+    if rr <= 0:
+        return PL.FAIL_SIZE, free, n_free, K, empty, stamp, jt, et
+    pl = PL.plan(X, box, V, O, NB, NF, E, R, tmark, stamp, ridx, vmark, stamp + 1, vloc, FLAT)
+    if pl[0] != PL.OK:
+        return pl[0], free, n_free, K, empty, stamp, jt, et
+    m = pl[3].shape[0]
+    if K + max(0, m - rr - n_free) > V.shape[0]:
+        return _LOCAL_CAPACITY, free, n_free, K, empty, stamp, jt, et
+    if journal:
+        bo = pl[7]
+        jt = _tet_room(jt, rr + bo.shape[0])
+        for q in range(rr):
+            _log_tet(V, O, NB, NF, E, R[q], K0, jt)
+        for q in range(bo.shape[0]):
+            _log_tet(V, O, NB, NF, E, bo[q], K0, jt)
+        et = (et[0], et[1], et[2], et[3], _facet_room(et[4], pl[9].shape[0] + pl[11].shape[0]))
+    ok, free, n_free, K, gid = _write_region(X, box, V, O, NB, NF, C, R2, dead, free, n_free, K, R, pl, et)
+    if not ok:
+        return _LOCAL_WRITTEN_FLAT, free, n_free, K, empty, stamp, jt, et
+    return PL.OK, free, n_free, K, gid, stamp, jt, et
+
+
+@njit(cache=True)
+def _damaged(X, box, V, O, NB, NF, C, R2, dead, t):
+    """Whether the live tetrahedron t is flat or inverted or has a face still violated."""
+    if dead[t]:
+        return False
+    if R2[t] < 0.0:
+        return True
+    for k in range(4):
+        if violates(X, box, V, O, NB, NF, C, R2, t, k):
+            return True
+    return False
+
+
+@njit(cache=True)
+def _local_repair(X, box, V, O, NB, NF, C, R2, dead, free, n_free, K, K0, seeds, ws, et, jt, journal):
+    """Re-triangulate the damage around the tetrahedra ``seeds`` (:mod:`._periodic_local`), one
+    cluster at a time (the seeds whose regions touch: the outside of a region should be intact),
+    each with its face neighbours (``rings`` = 0), the stars of its vertices (1) or the stars of
+    all their vertices (2); where none fits, all that is left in one region (rings 1, 2); where
+    that does not fit either (a cluster along a tense interface can reach around the box), one
+    seed at a time (rings 1, 2) for as long as that mends any.
+
+    With ``journal`` every tetrahedron below K0 that a region changes is journaled first (``jt``,
+    and ``et``'s facet journal), so a failure can be rolled back. ``ws`` is the workspace of
+    :func:`._periodic_local.workspace`.
+
+    Returns ``(status, free, n_free, K, new, n_regions, jt, et)``: status 0 (OK), a FAIL_* of
+    :mod:`._periodic_local`, ``_LOCAL_CAPACITY`` or ``_LOCAL_WRITTEN_FLAT``; ``new`` the slots of
+    the new tetrahedra. On failure the regions done so far stay done.
+    """
+    tmark = ws[0]
+    st = ws[5]
+    ns = seeds.shape[0]
+    done = np.zeros(ns, dtype=np.bool_)
+    cluster = np.empty(ns, dtype=np.int64)
+    mended = np.empty(ns, dtype=np.bool_)
+    new = np.empty(64, dtype=np.int64)
+    n_new = 0
+    n_regions = 0
+    empty = np.empty(0, dtype=np.int64)
+    for i in range(ns):
+        if done[i]:
+            continue
+        cluster[0] = seeds[i]
+        nc = 1
+        done[i] = True
+        while True:  # gather the seeds in or next to the cluster's region
+            st[0] += 2
+            stamp = st[0]
+            _, rr = PL.region(V, NB, cluster[:nc], 1, tmark, stamp, ws[3], ws[1])
+            if rr <= 0:
+                break
+            grew = False
+            for j in range(ns):
+                if done[j]:
+                    continue
+                t = seeds[j]
+                near = tmark[t] == stamp
+                for k in range(4):
+                    near |= tmark[NB[t, k]] == stamp
+                if near:
+                    done[j] = True
+                    cluster[nc] = t
+                    nc += 1
+                    grew = True
+            if not grew:
+                break
+        status = PL.FAIL_SIZE
+        n_left = nc  # cluster members not mended yet
+        mended[:nc] = False
+        for attempt in range(5):
+            if attempt == 3:  # the damage may reach further than the cluster: all that is left
+                added = 0
+                for j in range(ns):
+                    if not done[j]:
+                        done[j] = True
+                        cluster[nc] = seeds[j]
+                        mended[nc] = False
+                        nc += 1
+                        added += 1
+                if added == 0:
+                    break
+                n_left = nc
+            rings = attempt if attempt < 3 else attempt - 2
+            status, free, n_free, K, gid, stamp, jt, et = _fill(X, box, V, O, NB, NF, C, R2, dead, free, n_free,
+                                                                 K, K0, cluster[:nc], rings, ws, et, jt, journal)
+            if status < 0:
+                return status, free, n_free, K, empty, n_regions, jt, et
+            if status == PL.OK:
+                n_left = 0
+                break
+        if status != PL.OK:
+            # one seed at a time, for as long as that mends any (the regions of the seeds mended
+            # so far may make those of the others fit)
+            progress = True
+            while progress and n_left > 0:
+                progress = False
+                for c in range(nc):
+                    if mended[c]:
+                        continue
+                    if not _damaged(X, box, V, O, NB, NF, C, R2, dead, cluster[c]):
+                        mended[c] = True  # mended by the region of another seed next to it
+                        n_left -= 1
+                        continue
+                    for rings in (1, 2):
+                        status, free, n_free, K, gid, stamp, jt, et = _fill(X, box, V, O, NB, NF, C, R2, dead,
+                                                                             free, n_free, K, K0, cluster[c:c + 1],
+                                                                             rings, ws, et, jt, journal)
+                        if status < 0:
+                            return status, free, n_free, K, empty, n_regions, jt, et
+                        if status == PL.OK:
+                            break
+                    if status != PL.OK:
+                        continue
+                    progress = True
+                    n_regions += 1
+                    for qi in range(gid.shape[0]):
+                        new = _room(new, n_new, 1)
+                        new[n_new] = gid[qi]
+                        n_new += 1
+                    for c2 in range(nc):  # the members in the region are mended
+                        if not mended[c2] and tmark[cluster[c2]] == stamp:
+                            mended[c2] = True
+                            n_left -= 1
+                    for j in range(ns):
+                        if not done[j] and tmark[seeds[j]] == stamp:
+                            done[j] = True
+            if n_left > 0:
+                return (status if status != PL.OK else PL.FAIL_SIZE), free, n_free, K, empty, n_regions, jt, et
+            continue
+        n_regions += 1
+        for qi in range(gid.shape[0]):
+            new = _room(new, n_new, 1)
+            new[n_new] = gid[qi]
+            n_new += 1
+        # the seeds in the region are mended (their slots may hold new tetrahedra now)
+        for j in range(ns):
+            if not done[j] and tmark[seeds[j]] == stamp:
+                done[j] = True
+    return PL.OK, free, n_free, K, new[:n_new].copy(), n_regions, jt, et
+
+
+@njit(cache=True)
+def _damage(X, box, V, O, NB, NF, C, R2, dead, K, faces):
+    """What the flips left: the live tetrahedra that are flat or inverted and, with ``faces``,
+    both tetrahedra of every face still violated (counted first, then listed: an array grown
+    inside the loop would slow the whole pass)."""
+    ns = 0
+    for t in range(K):
+        if dead[t]:
+            continue
+        if R2[t] < 0.0:
+            ns += 1
+        elif faces:
+            for k in range(4):
+                if violates(X, box, V, O, NB, NF, C, R2, t, k):
+                    ns += 2
+    seeds = np.empty(ns, dtype=np.int64)
+    if ns == 0:
+        return seeds
+    ns = 0
+    for t in range(K):
+        if dead[t]:
+            continue
+        if R2[t] < 0.0:
+            seeds[ns] = t
+            ns += 1
+        elif faces:
+            for k in range(4):
+                if violates(X, box, V, O, NB, NF, C, R2, t, k):
+                    seeds[ns] = t
+                    seeds[ns + 1] = NB[t, k]
+                    ns += 2
+    return seeds
+
+
+@njit(cache=True)
+def retriangulate(X, box, V, O, NB, NF, et, K, seeds):
+    """Cut out the regions around the tetrahedra ``seeds`` and fill them with the Delaunay
+    tetrahedra of their vertices (:func:`_local_repair`), as :func:`repair` does with the damage
+    that flips leave, here without journal or flips (arrays and ``et`` as in :func:`repair`).
+
+    Returns ``(status, K, n_regions)``: status OK, FAIL_CAPACITY (grow the arrays) or
+    FAIL_STUCK (a region did not fit; the arrays are still a triangulation).
     """
     cap = V.shape[0]
     C = np.empty((cap, 3))
     R2 = np.empty(cap)
+    for t in range(K):
+        sphere(X, box, V, O, C, R2, t)
     dead = np.zeros(cap, dtype=np.bool_)
-    stack = np.empty(4 * K + 64, dtype=np.int64)
+    free = np.empty(64, dtype=np.int64)
+    jt = (np.zeros(0, dtype=np.bool_), np.empty(0, dtype=np.int64), np.empty((0, 4), dtype=np.int64),
+          np.empty((0, 4, 3), dtype=np.int8), np.empty((0, 4), dtype=np.int64), np.empty((0, 4), dtype=np.int8),
+          np.empty((0, 6), dtype=np.int64), np.zeros(1, dtype=np.int64))
+    jf = (np.array([False, False]), np.empty(0, dtype=np.int64), np.empty((0, 5), dtype=np.int64),
+          np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.zeros(1, dtype=np.int64))
+    E, FE, ffree, fstate = et
+    status, free, n_free, K, _, nr, _, _ = _local_repair(X, box, V, O, NB, NF, C, R2, dead, free, 0, K, 0, seeds,
+                                                         PL.workspace(cap, X.shape[0]), (E, FE, ffree, fstate, jf),
+                                                         jt, False)
+    K = compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead)
+    if status == PL.OK:
+        return OK, K, nr
+    return (FAIL_CAPACITY if status == _LOCAL_CAPACITY else FAIL_STUCK), K, nr
+
+
+@njit(cache=True)
+def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
+    """Flip the periodic triangulation of the moved points ``X`` Delaunay again.
+
+    Every circumsphere is recomputed. Tetrahedra the move turned inside out are first flipped
+    away where one 2-3 or 3-2 flip makes everything around them positive (:func:`_unfold`). Then
+    faces whose neighbour's apex lies inside the sphere are flipped away, by a 2-3 flip where the
+    segment between the two apices crosses the face and a 3-2 flip where it passes beside an edge
+    of degree three (the three tetrahedra around it the same translates seen from every side),
+    each with the link condition of :mod:`._flips`; faces of inverted or flat tetrahedra are left
+    alone, and faces that no such flip removes (a degenerate flip, an edge of degree > 3) are
+    passed over. What is left — inverted or flat tetrahedra, faces still violated — is cut out
+    with its surroundings and filled with the Delaunay tetrahedra of its own vertices
+    (:func:`_local_repair`, :mod:`._periodic_local`), and the flips go on from the new
+    tetrahedra, up to ``MAX_LOCAL_ROUNDS`` times. ``local`` False leaves out the
+    re-triangulation: inverted tetrahedra left by the unfolding then fail the repair at once.
+
+    Where the unfolding leaves a tetrahedron inverted, everything from the first flip on is
+    journaled, and a failure undoes it (FAIL_INVERTED): the arrays are then the triangulation as
+    it was before the call (K included), and the caller can make the move in shorter parts.
+    Otherwise nothing is journaled, and a failure (FAIL_STUCK: damage left after the last round,
+    a region that does not fit, or more than ``max_flips`` flips) leaves arrays that are a
+    triangulation combinatorially, not a Delaunay one: the caller rebuilds. FAIL_CAPACITY asks the
+    caller to grow the arrays and call again (from the state before the call where journaled).
+
+    ``et = (E, FE, ffree, fstate)`` is the edge table of :mod:`._periodic_voronoi` (facet slot
+    of every local edge, the facets' cells and shifts, the freed slots and ``fstate`` = (number
+    freed, next unused)), kept up to date by every flip and region.
+
+    Returns ``(status, K, n_flips23, n_flips32, n_regions)``, n_regions the regions
+    re-triangulated.
+    """
+    cap = V.shape[0]
+    n_pts = X.shape[0]
+    C = np.empty((cap, 3))
+    R2 = np.empty(cap)
+    dead = np.zeros(cap, dtype=np.bool_)
+    # arrays are sized before the loops that fill them: reallocating one inside a hot loop
+    # makes numba's code for the whole loop several times slower
+    S = 4 * K + 64
+    stack = np.empty(S, dtype=np.int64)
     top = 0
-    inverted = np.empty(64, dtype=np.int64)  # inverted or flat tetrahedra
-    n_inv = 0
+    n_inv = 0  # inverted or flat tetrahedra, from the end of the stack down
     for t in range(K):
         if not sphere(X, box, V, O, C, R2, t):
-            n_inv = _note(inverted, n_inv, t)
-            inverted = _grown(inverted, n_inv)
+            stack[S - 1 - n_inv] = t
+            n_inv += 1
             continue
         lim = R2[t] * (1.0 - INSPHERE_RTOL)
         viol = False
@@ -606,6 +1009,9 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips):
         if viol:
             stack[top] = t
             top += 1
+    inverted = np.empty(n_inv, dtype=np.int64)
+    for y in range(n_inv):
+        inverted[y] = stack[S - 1 - y]
     free = np.empty(max_flips + n_inv + 8, dtype=np.int64)
     n_free = 0
     wv = np.empty(5, dtype=np.int64)
@@ -615,47 +1021,41 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips):
     ys = np.empty(3, dtype=np.int64)
     xs = np.empty(3, dtype=np.int64)
     we = np.empty(12, dtype=np.int64)
-    # journal of the unfolding phase (see _log_ring, _log_facet)
+    # journal of the unfolding phase and its regions (see _log_tet, _log_facet)
     E, FE, ffree, fstate = et
     K0 = K
     fstate0 = fstate.copy()
-    JCAP = 64 * 17 + 64
-    jt = (np.zeros(K, dtype=np.bool_), np.empty(JCAP, dtype=np.int64), np.empty((JCAP, 4), dtype=np.int64),
-          np.empty((JCAP, 4, 3), dtype=np.int8), np.empty((JCAP, 4), dtype=np.int64),
-          np.empty((JCAP, 4), dtype=np.int8), np.empty((JCAP, 6), dtype=np.int64), np.zeros(1, dtype=np.int64))
-    jf = (np.array([n_inv > 0, False]), np.empty(256, dtype=np.int64), np.empty((256, 5), dtype=np.int64),
-          np.empty(256, dtype=np.int64), np.empty(256, dtype=np.int64), np.zeros(1, dtype=np.int64))
+    JT = min(21 * n_inv, K) + 64  # an unfolding journals at most 21 tetrahedra and 2 facets
+    JF = 2 * n_inv + 64
+    jt = (np.zeros(K, dtype=np.bool_), np.empty(JT, dtype=np.int64), np.empty((JT, 4), dtype=np.int64),
+          np.empty((JT, 4, 3), dtype=np.int8), np.empty((JT, 4), dtype=np.int64),
+          np.empty((JT, 4), dtype=np.int8), np.empty((JT, 6), dtype=np.int64), np.zeros(1, dtype=np.int64))
+    jf = (np.array([n_inv > 0, False]), np.empty(JF, dtype=np.int64), np.empty((JF, 5), dtype=np.int64),
+          np.empty(JF, dtype=np.int64), np.empty(JF, dtype=np.int64), np.zeros(1, dtype=np.int64))
     et = (E, FE, ffree, fstate, jf)
-    journal_ok = True
-    passed = np.empty(64, dtype=np.int64)
-    n_passed = 0
+    ws = PL.workspace(0, 0)  # the local re-triangulation's marks, made on first use
     n23 = 0
     n32 = 0
+    n_regions = 0
     # tetrahedra the move turned inside out: flipped away first where one flip makes everything
-    # around them positive again; where none does, the repair gives up before any Delaunay flip
-    # (flips in a triangulation that is not valid geometrically can tie it in knots)
-    failed = False
+    # around them positive again
+    left = False
     for y in range(n_inv):
         t = inverted[y]
         if dead[t] or R2[t] >= 0.0:
             continue  # taken by an earlier unfolding
         d6, e3 = _orient_scale(X, box, V, O, t)
         if d6 > 0.0:
-            failed = True  # flat, not inverted: no flip unfolds it
-            break
+            left = True  # flat, not inverted: no flip unfolds it
+            continue
         if K + 1 > cap and n_free == 0:
-            _rollback(V, O, NB, NF, E, FE, ffree, fstate, fstate0, jt, jf)
-            return FAIL_CAPACITY, K0, 0, 0
-        if top + 3 > stack.shape[0]:
-            stack = _grow_stack(stack)
-        journal_ok = journal_ok and _log_ring(V, O, NB, NF, E, t, K0, jt)
-        if not journal_ok:
-            jf[0][1] = True
+            return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_CAPACITY, n23, n32)
+        _log_ring(V, O, NB, NF, E, t, K0, jt)
         kind, n_free, K, ids = _unfold(X, box, V, O, NB, NF, C, R2, t, free, n_free, K, dead, wv, wo, ext, ext_f,
                                        ys, et, we)
         if kind == 0:
-            failed = True
-            break
+            left = True
+            continue
         if kind == 2:
             n23 += 1
         else:
@@ -664,129 +1064,160 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips):
             if ids[i] >= 0:
                 stack[top] = ids[i]
                 top += 1
-    if not failed:
-        for y in range(n_inv):
-            t = inverted[y]
+    if not left and n_inv > 0:
+        for t in range(K):  # a new tetrahedron flat in its own frame (rounding)
             if not dead[t] and R2[t] < 0.0:
-                failed = True
-    if failed:
-        if jf[0][1]:  # the journal overflowed: cannot undo, the caller rebuilds
-            return FAIL_STUCK, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32
-        _rollback(V, O, NB, NF, E, FE, ffree, fstate, fstate0, jt, jf)
-        return FAIL_INVERTED, K0, n23, n32
-    jf[0][0] = False  # the Delaunay flips are not journaled
-    while top > 0:
-        top -= 1
-        t = stack[top]
-        if t >= K or dead[t] or R2[t] < 0.0:
-            continue
-        for k in range(4):
-            if not violates(X, box, V, O, NB, NF, C, R2, t, k):
+                left = True
+                break
+    # where unfolding left damage, the flips and the local re-triangulation that follow are
+    # journaled too, so that a failure still undoes everything (the caller then bisects the move);
+    # otherwise nothing is journaled from here and a failure means a rebuild
+    if left and not local:
+        return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_INVERTED, n23, n32)
+    journal = left
+    et[4][0][0] = journal
+    if journal:  # room for every tetrahedron once, and for a facet per flip
+        jt = _tet_room(jt, K0)
+        et = (E, FE, ffree, fstate, _facet_room(et[4], max_flips + 8))
+    # room for the flips: each pushes at most two more tetrahedra than it pops, and frees one slot
+    stack = _room(stack, top, 2 * max_flips + 64)
+    free = _room(free, n_free, max_flips + 8)
+    n_passed = 0  # faces passed over
+    rounds = 0
+    while True:
+        while top > 0:
+            top -= 1
+            t = stack[top]
+            if t >= K or dead[t] or R2[t] < 0.0:
                 continue
-            n = NB[t, k]
-            b, _, _, _, pb = _apex_position(X, box, V, O, NB, NF, t, k)
-            pa = vertex_position(X, box, V, O, t, k)
-            q = 0
-            for x in range(4):
-                if x != k:
-                    xs[q] = x
-                    q += 1
-            f0 = vertex_position(X, box, V, O, t, xs[0])
-            f1 = vertex_position(X, box, V, O, t, xs[1])
-            f2 = vertex_position(X, box, V, O, t, xs[2])
-            o0 = _orient4(f0, f1, pa, pb)
-            o1 = _orient4(f1, f2, pa, pb)
-            o2 = _orient4(f2, f0, pa, pb)
-            if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
-                n_passed = _note(passed, n_passed, t)
-                passed = _grown(passed, n_passed)
-                continue
-            if (o0 > 0) == (o1 > 0) == (o2 > 0):
-                # 2-3: the outer neighbours must be distinct and none of t, n
-                for i in range(3):
-                    ext[i] = NB[t, local_index(V, t, V[t, xs[i]])]
-                    ext[3 + i] = NB[n, local_index(V, n, V[t, xs[i]])]
+            for k in range(4):
+                if not violates(X, box, V, O, NB, NF, C, R2, t, k):
+                    continue
+                n = NB[t, k]
+                b, _, _, _, pb = _apex_position(X, box, V, O, NB, NF, t, k)
+                pa = vertex_position(X, box, V, O, t, k)
+                q = 0
+                for x in range(4):
+                    if x != k:
+                        xs[q] = x
+                        q += 1
+                f0 = vertex_position(X, box, V, O, t, xs[0])
+                f1 = vertex_position(X, box, V, O, t, xs[1])
+                f2 = vertex_position(X, box, V, O, t, xs[2])
+                o0 = _orient4(f0, f1, pa, pb)
+                o1 = _orient4(f1, f2, pa, pb)
+                o2 = _orient4(f2, f0, pa, pb)
+                if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
+                    n_passed += 1
+                    continue
+                if (o0 > 0) == (o1 > 0) == (o2 > 0):
+                    # 2-3: the outer neighbours must be distinct and none of t, n
+                    for i in range(3):
+                        ext[i] = NB[t, local_index(V, t, V[t, xs[i]])]
+                        ext[3 + i] = NB[n, local_index(V, n, V[t, xs[i]])]
+                    ys[0] = t
+                    ys[1] = n
+                    ys[2] = -1
+                    if not _distinct(ext, ys):
+                        n_passed += 1
+                        continue
+                    if K + 1 > cap and n_free == 0:
+                        if journal:
+                            return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt,
+                                         FAIL_CAPACITY, n23, n32)
+                        return FAIL_CAPACITY, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, \
+                            n_regions
+                    if journal:
+                        _flip_log(V, O, NB, NF, E, t, n, -1, ext, K0, jt)
+                    T2, n_free, K = _take_slot(free, n_free, K)
+                    dead[T2] = False
+                    ids = _flip23(X, box, V, O, NB, NF, C, R2, t, k, T2, wv, wo, ext, ext_f, et, we)
+                    for i in range(3):
+                        stack[top] = ids[i]
+                        top += 1
+                    n23 += 1
+                    break
+                # 3-2: the edge a-b passes beside has the orientation with the odd sign
+                odd = -1
+                if (o0 > 0) != (o1 > 0) and (o0 > 0) != (o2 > 0):
+                    odd = 0
+                elif (o1 > 0) != (o0 > 0) and (o1 > 0) != (o2 > 0):
+                    odd = 1
+                elif (o2 > 0) != (o0 > 0) and (o2 > 0) != (o1 > 0):
+                    odd = 2
+                if odd < 0:
+                    n_passed += 1
+                    continue
+                ip0 = xs[odd]
+                ip1 = xs[(odd + 1) % 3]
+                ir = xs[(odd + 2) % 3]
+                m = NB[t, ir]  # across (a, p0, p1)
+                ln_r = local_index(V, n, V[t, ir])
+                if NB[n, ln_r] != m or R2[m] < 0.0 or not _same_translate(V, O, NB, NF, t, ir, k, ln_r):
+                    n_passed += 1
+                    continue  # the edge has degree > 3 (or the third tetrahedron is damaged)
+                # link condition over the six outer faces
+                p0v = V[t, ip0]
+                p1v = V[t, ip1]
+                ext[0] = NB[t, ip1]
+                ext[1] = NB[t, ip0]
+                ext[2] = NB[n, local_index(V, n, p1v)]
+                ext[3] = NB[n, local_index(V, n, p0v)]
+                ext[4] = NB[m, local_index(V, m, p1v)]
+                ext[5] = NB[m, local_index(V, m, p0v)]
                 ys[0] = t
                 ys[1] = n
-                ys[2] = -1
+                ys[2] = m
                 if not _distinct(ext, ys):
-                    n_passed = _note(passed, n_passed, t)
-                    passed = _grown(passed, n_passed)
+                    n_passed += 1
                     continue
-                if K + 1 > cap and n_free == 0:
-                    return FAIL_CAPACITY, compact(V, O, NB, NF, et[0], C, R2, K, free, n_free, dead), n23, n32
-                if top + 3 > stack.shape[0]:
-                    stack = _grow_stack(stack)
-                T2, n_free, K = _take_slot(free, n_free, K)
-                dead[T2] = False
-                ids = _flip23(X, box, V, O, NB, NF, C, R2, t, k, T2, wv, wo, ext, ext_f, et, we)
-                for i in range(3):
-                    stack[top] = ids[i]
-                    top += 1
-                n23 += 1
+                if journal:
+                    _flip_log(V, O, NB, NF, E, t, n, m, ext, K0, jt)
+                A, B = _flip32(X, box, V, O, NB, NF, C, R2, t, k, n, m, ip0, ip1, ir, wv, wo, ext, ext_f, et, we)
+                dead[m] = True
+                R2[m] = -1.0
+                free[n_free] = m
+                n_free += 1
+                stack[top] = A
+                stack[top + 1] = B
+                top += 2
+                n32 += 1
                 break
-            # 3-2: the edge a-b passes beside has the orientation with the odd sign
-            odd = -1
-            if (o0 > 0) != (o1 > 0) and (o0 > 0) != (o2 > 0):
-                odd = 0
-            elif (o1 > 0) != (o0 > 0) and (o1 > 0) != (o2 > 0):
-                odd = 1
-            elif (o2 > 0) != (o0 > 0) and (o2 > 0) != (o1 > 0):
-                odd = 2
-            if odd < 0:
-                n_passed = _note(passed, n_passed, t)
-                passed = _grown(passed, n_passed)
-                continue
-            ip0 = xs[odd]
-            ip1 = xs[(odd + 1) % 3]
-            ir = xs[(odd + 2) % 3]
-            m = NB[t, ir]  # across (a, p0, p1)
-            ln_r = local_index(V, n, V[t, ir])
-            if NB[n, ln_r] != m or R2[m] < 0.0 or not _same_translate(V, O, NB, NF, t, ir, k, ln_r):
-                n_passed = _note(passed, n_passed, t)
-                passed = _grown(passed, n_passed)
-                continue  # the edge has degree > 3 (or the third tetrahedron is damaged)
-            # link condition over the six outer faces
-            p0v = V[t, ip0]
-            p1v = V[t, ip1]
-            ext[0] = NB[t, ip1]
-            ext[1] = NB[t, ip0]
-            ext[2] = NB[n, local_index(V, n, p1v)]
-            ext[3] = NB[n, local_index(V, n, p0v)]
-            ext[4] = NB[m, local_index(V, m, p1v)]
-            ext[5] = NB[m, local_index(V, m, p0v)]
-            ys[0] = t
-            ys[1] = n
-            ys[2] = m
-            if not _distinct(ext, ys):
-                n_passed = _note(passed, n_passed, t)
-                passed = _grown(passed, n_passed)
-                continue
-            if top + 2 > stack.shape[0]:
-                stack = _grow_stack(stack)
-            A, B = _flip32(X, box, V, O, NB, NF, C, R2, t, k, n, m, ip0, ip1, ir, wv, wo, ext, ext_f, et, we)
-            dead[m] = True
-            R2[m] = -1.0
-            free[n_free] = m
-            n_free += 1
-            stack[top] = A
-            stack[top + 1] = B
-            top += 2
-            n32 += 1
+            if n23 + n32 > max_flips:
+                if journal:
+                    return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_INVERTED,
+                                 n23, n32)
+                return FAIL_STUCK, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, n_regions
+        seeds = _damage(X, box, V, O, NB, NF, C, R2, dead, K, n_passed > 0)
+        ns = seeds.shape[0]
+        if ns == 0:
             break
-        if n23 + n32 > max_flips:
-            return FAIL_STUCK, compact(V, O, NB, NF, et[0], C, R2, K, free, n_free, dead), n23, n32
-    K = compact(V, O, NB, NF, et[0], C, R2, K, free, n_free, dead)
-    # success: no tetrahedron flat or inverted, no face violated
-    for t in range(K):
-        if R2[t] < 0.0:
-            return FAIL_STUCK, K, n23, n32
-    if n_passed:
-        for t in range(K):
-            for k in range(4):
-                if violates(X, box, V, O, NB, NF, C, R2, t, k):
-                    return FAIL_STUCK, K, n23, n32
-    return OK, K, n23, n32
+        status = PL.OK
+        if rounds == MAX_LOCAL_ROUNDS or not local:
+            status = PL.FAIL_SIZE
+        else:
+            rounds += 1
+            if ws[0].shape[0] < cap:
+                ws = PL.workspace(cap, n_pts)
+            status, free, n_free, K, new, nr, jt, et = _local_repair(X, box, V, O, NB, NF, C, R2, dead, free,
+                                                                     n_free, K, K0, seeds[:ns], ws, et, jt, journal)
+            n_regions += nr
+        if status != PL.OK:
+            if journal:
+                return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt,
+                             FAIL_CAPACITY if status == _LOCAL_CAPACITY else FAIL_INVERTED, n23, n32)
+            st = FAIL_CAPACITY if status == _LOCAL_CAPACITY else FAIL_STUCK
+            return st, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, n_regions
+        n_passed = 0
+        stack = _room(stack, top, new.shape[0] + 2 * max_flips + 64)
+        for i in range(new.shape[0]):
+            stack[top] = new[i]
+            top += 1
+        free = _room(free, n_free, max_flips + 8)
+        if journal:
+            et = (E, FE, ffree, fstate, _facet_room(et[4], max_flips + 8))
+    K = compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead)
+    return OK, K, n23, n32, n_regions
 
 
 @njit(cache=True, inline="always")
@@ -800,26 +1231,13 @@ def _same_translate(V, O, NB, NF, t, ir, k, ln_r):
     return a0 == b0 + c0 and a1 == b1 + c1 and a2 == b2 + c2
 
 
-@njit(cache=True, inline="always")
-def _note(passed, n_passed, t):
-    if n_passed < passed.shape[0]:
-        passed[n_passed] = t
-    return n_passed + 1
-
-
-@njit(cache=True, inline="always")
-def _grown(passed, n_passed):
-    if n_passed < passed.shape[0]:
-        return passed
-    g = np.empty(2 * passed.shape[0], dtype=np.int64)
-    g[: passed.shape[0]] = passed
-    return g
-
-
 @njit(cache=True)
-def _grow_stack(stack):
-    g = np.empty(2 * stack.shape[0], dtype=np.int64)
-    g[: stack.shape[0]] = stack
+def _room(arr, n, need):
+    """``arr``, whose first n entries are used, with room for ``need`` more (doubled when short)."""
+    if n + need <= arr.shape[0]:
+        return arr
+    g = np.empty(max(2 * arr.shape[0], n + need), dtype=arr.dtype)
+    g[:n] = arr[:n]
     return g
 
 

@@ -17,7 +17,6 @@ from numba import njit
 
 from ._periodic_build import translation
 from ._simplex import _EDGE_A, _EDGE_B, _cross, local_edge, local_index, off_edge_vertex, walk_ring
-from ._simplex import local_edge as _local_edge  # noqa: F401 (._periodic_flips imports it from here)
 
 
 @njit(cache=True)

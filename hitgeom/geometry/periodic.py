@@ -11,8 +11,8 @@ gluing faces by canonical keys; an edge table names the Voronoi facet of every e
 (:class:`PeriodicVoronoi`: volumes, areas, face counts, facets with shifts, gradients) by sums
 over the Delaunay faces, :meth:`PeriodicTriangulation.check` verifies the structure, and
 :meth:`PeriodicTriangulation.repair` flips it Delaunay again after the points move (2-3 and 3-2
-flips with their offsets). :class:`PeriodicEngine` wraps it as a step engine for
-:func:`hitgeom.sim.step`.
+flips with their offsets; what flips cannot mend is re-triangulated locally).
+:class:`PeriodicEngine` wraps it as a step engine for :func:`hitgeom.sim.step`.
 
 Small or degenerate boxes, where a point meets its own image in one tetrahedron (N below ~30,
 or any box thinner than about two Delaunay edges), have no such representation:
@@ -20,7 +20,8 @@ or any box thinner than about two Delaunay edges), have no such representation:
 (:func:`~hitgeom.geometry.tessellate`, :class:`~hitgeom.geometry.kinetic.KineticTriangulation`)
 stay in charge.
 
-Not used by the simulator yet (see docs/geometry.md, "Periodic triangulation").
+A run steps with it under ``SimParams(engine="periodic")`` (see docs/geometry.md, "Periodic
+triangulation of the originals").
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ from .tessellation import ZERO_AREA_TOL, VoronoiCells
 SPHERE_RTOL = 1e-10
 #: a move whose repair fails is split in two halves, at most this many times over
 MAX_BISECTIONS = 3
+#: whether repairs re-triangulate what flips cannot mend (:mod:`._periodic_local`); without it
+#: such a move is bisected (inverted tetrahedra) or rebuilt (faces no flip removes)
+LOCAL_REPAIR = True
 #: repairs between two renumberings of the tetrahedra and facets along a Morton curve
 REORDER_EVERY = 25
 
@@ -70,6 +74,11 @@ class PeriodicTriangulation:
         Box side lengths (units of the points).
     n_tets : int
         Live tetrahedra, rows ``0 .. n_tets - 1``.
+    local_repair : bool
+        Whether :meth:`repair` re-triangulates what flips cannot mend (``LOCAL_REPAIR``).
+    counters : dict
+        ``repairs``, ``failed_repairs``, ``rebuilds``, ``flips`` (``flips23`` + ``flips32``),
+        ``local_repairs`` (regions re-triangulated) and ``bisections`` (moves split in halves).
 
     Examples
     --------
@@ -96,8 +105,9 @@ class PeriodicTriangulation:
         self._fstate = np.array([0, n_facets], dtype=np.int64)
         self.version = 0  # bumped by every change of the arrays (a PeriodicVoronoi is a view of one)
         self._since_order = 0
+        self.local_repair = LOCAL_REPAIR
         self.counters = {"repairs": 0, "failed_repairs": 0, "rebuilds": 0, "flips": 0, "flips23": 0, "flips32": 0,
-                         "bisections": 0}
+                         "local_repairs": 0, "bisections": 0}
         self.reasons = {}
         self.last_status = None
 
@@ -282,15 +292,20 @@ class PeriodicTriangulation:
         Tetrahedra the move turned inside out are first flipped away where one flip mends them;
         then faces that violate the empty-sphere test are flipped away (2-3 and 3-2 flips, with
         their offsets) until none does (:func:`._periodic_flips.repair`), the edge table
-        following every flip. Where an inverted tetrahedron cannot be unfolded, the unfolding
-        flips are undone and the move is made in two halves, each repaired in turn (a sliver
-        that goes through flat within a step mostly becomes non-Delaunay, and is flipped away,
-        before it inverts in a shorter one), down to ``2^MAX_BISECTIONS`` parts. Every
-        ``REORDER_EVERY`` repairs the arrays are renumbered (:meth:`renumber`).
+        following every flip. What flips cannot mend — tetrahedra still inverted or flat, faces
+        that no 2-3 / 3-2 flip removes — is cut out with its surroundings and filled with the
+        Delaunay tetrahedra of its own vertices (:mod:`._periodic_local`; counted in
+        ``counters["local_repairs"]``), and the flips go on from there. Where an inverted
+        tetrahedron is left and that fails, the repair undoes all it did (it is journaled) and
+        the move is made in two halves, each repaired in turn, down to ``2^MAX_BISECTIONS``
+        parts (``counters["bisections"]``). With :attr:`local_repair` False (default
+        ``LOCAL_REPAIR``) nothing is re-triangulated: inverted tetrahedra that no flip unfolds
+        go straight to the bisection, stuck faces to a failure. Every ``REORDER_EVERY`` repairs
+        the arrays are renumbered (:meth:`renumber`).
 
-        Returns True on success; False when even the parts fail, or a face is left that no
-        2-3 / 3-2 flip removes: the triangulation is then combinatorially valid but not
-        Delaunay and must not be used; :meth:`update` rebuilds then.
+        Returns True on success; False when even the parts fail, or damage is left that the
+        local re-triangulation does not mend: the triangulation is then combinatorially valid
+        but not Delaunay and must not be used; :meth:`update` rebuilds then.
 
         Parameters
         ----------
@@ -318,7 +333,8 @@ class PeriodicTriangulation:
 
     def _move_to(self, target: np.ndarray, limit: int, depth: int) -> int:
         """Repair for the move to ``target`` (continuous positions), bisecting it where a
-        tetrahedron turned inside out cannot be unfolded (the repair then undoes its flips)."""
+        tetrahedron turned inside out can be neither unfolded nor re-triangulated (the repair then
+        undoes all it did)."""
         X0 = self._X.copy()
         self._X[:] = target
         status = self._flip(limit)
@@ -338,9 +354,10 @@ class PeriodicTriangulation:
         limit = 20 * self.n_points + 1000 if limit is None else limit
         while True:
             et = (self._E, self._FE, self._ffree, self._fstate)
-            status, K, n23, n32 = PF.repair(self._X, self._box, self._V, self._O, self._NB, self._NF, et, self.n_tets,
-                                            limit)
+            status, K, n23, n32, n_local = PF.repair(self._X, self._box, self._V, self._O, self._NB, self._NF, et,
+                                                     self.n_tets, limit, self.local_repair)
             self.n_tets = K
+            self.counters["local_repairs"] += n_local
             self.counters["flips23"] += n23
             self.counters["flips32"] += n32
             self.counters["flips"] += n23 + n32
@@ -565,11 +582,13 @@ class PeriodicEngine:
     tri : PeriodicTriangulation or None
         The kept triangulation (None before the first call, or once handed over).
     counters : dict
-        ``steps``, ``repairs`` (steps mended by flips), ``full_rebuilds`` (fresh builds, the
-        first one included, the image-shell engine's once handed over), ``local_rebuilds``
-        (regions re-triangulated by bisection of a move), ``handed_over`` (steps done by the
-        image-shell engine) and ``flips``: the keys :class:`hitgeom.sim.Simulation` logs, as
-        for :class:`~hitgeom.geometry.kinetic.KineticTriangulation`.
+        ``steps``, ``repairs`` (steps mended by flips and local re-triangulation),
+        ``full_rebuilds`` (fresh builds, the first one included, the image-shell engine's once
+        handed over), ``local_rebuilds`` (regions re-triangulated where flips could not mend the
+        triangulation), ``handed_over`` (steps done by the image-shell engine) and ``flips``: the
+        keys :class:`hitgeom.sim.Simulation` logs, as for
+        :class:`~hitgeom.geometry.kinetic.KineticTriangulation`; also ``bisections`` (moves
+        split in halves because a re-triangulation failed).
     reasons : dict
         Why repairs failed (``inverted``, ``stuck``, ``capacity``: see
         :meth:`PeriodicTriangulation.repair`), counted per failed step.
@@ -581,12 +600,11 @@ class PeriodicEngine:
         self.box = as_box(box)
         self.tri = None
         self._fallback = None
-        self.counters = {"steps": 0, "repairs": 0, "full_rebuilds": 0, "local_rebuilds": 0, "handed_over": 0,
-                         "flips": 0}
+        self.counters = {"steps": 0, "repairs": 0, "full_rebuilds": 0, "local_rebuilds": 0, "bisections": 0,
+                         "handed_over": 0, "flips": 0}
         self.reasons = {}
         self.last_flips = 0
-        self._flips_before = 0
-        self._bisections_before = 0
+        self._before = {"flips": 0, "local_repairs": 0, "bisections": 0}
 
     def reset(self) -> None:
         """Forget the kept triangulation: the next call builds afresh, so what follows depends
@@ -606,17 +624,18 @@ class PeriodicEngine:
             return self._handed_over(points, gradients)
         if self.tri is not None and self.tri.n_points == len(points):
             ok = self.tri.repair(points)
-            self.last_flips = self.tri.counters["flips"] - self._flips_before
+            tc = self.tri.counters
+            self.last_flips = tc["flips"] - self._before["flips"]
             self.counters["flips"] += self.last_flips
-            self._flips_before = self.tri.counters["flips"]
-            self.counters["local_rebuilds"] += self.tri.counters["bisections"] - self._bisections_before
-            self._bisections_before = self.tri.counters["bisections"]
+            self.counters["local_rebuilds"] += tc["local_repairs"] - self._before["local_repairs"]
+            self.counters["bisections"] += tc["bisections"] - self._before["bisections"]
+            self._before = {k: tc[k] for k in self._before}
             if ok:
                 self.counters["repairs"] += 1
                 return self.tri.voronoi()
             self.reasons[self.tri.last_status] = self.reasons.get(self.tri.last_status, 0) + 1
         self.tri = PeriodicTriangulation.from_points(points, self.box)
-        self._flips_before = self._bisections_before = 0
+        self._before = dict.fromkeys(self._before, 0)
         if self.tri is None:
             from .kinetic import KineticTriangulation
 

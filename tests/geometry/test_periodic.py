@@ -1,16 +1,20 @@
 """The periodic triangulation of the originals (no image shell): its structure, its Voronoi
 tessellation against a fresh build's, and its flip repair after the points move."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from hitgeom import data
-from hitgeom.geometry import tessellate
+from hitgeom.geometry import _periodic_flips as PF
+from hitgeom.geometry import periodic, tessellate
 from hitgeom.geometry.periodic import PeriodicEngine, PeriodicTriangulation
 from hitgeom.sim import SimParams, dynamics_generator, energy_of, initial_state, step
 
 from .helpers import facet_dict
 
+DATA = Path(__file__).resolve().parents[1] / "data"
 CLEAN = {"n_negative": 0, "n_asymmetric": 0, "n_mismatched": 0, "n_bad_offsets": 0, "n_bad_edge_table": 0,
          "euler": 0, "n_sphere_violations": 0}
 
@@ -215,3 +219,120 @@ def test_engine_steps_equal_fresh_builds():
     c = engine.counters
     assert c["handed_over"] == 0
     assert c["repairs"] >= 0.9 * (c["steps"] - 1)
+
+
+def _assert_equals_fresh(pt, types=None):
+    """The repaired triangulation ``pt`` against a fresh build of its points (wrapped): the same
+    tetrahedra by periodic class, a clean structure, and the fresh tessellation (facet shifts
+    moved by the frame shifts of their cells) with the same forces."""
+    box = pt.box
+    wrapped = pt.points % box
+    shift = np.round((pt.points - wrapped) / box).astype(np.int64)
+    fresh = PeriodicTriangulation.from_points(wrapped, box)
+    np.testing.assert_array_equal(pt.canonical_keys(frame_shift=shift), fresh.canonical_keys())
+    _assert_clean(pt.check(), pt.n_points)
+    v, t = pt.voronoi(), tessellate(wrapped, box)
+    np.testing.assert_allclose(v.volumes, t.volumes, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v.areas, t.areas, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(v.n_faces, t.n_faces)
+    i, j = v.facet_pairs.T
+    moved = v.facet_shifts + shift[j] - shift[i]
+    lhs = {(int(a), int(b), tuple(s)): x for a, b, s, x in zip(i, j, moved.tolist(), v.facet_areas)}
+    rhs = facet_dict(t)
+    assert lhs.keys() == rhs.keys()
+    assert max(abs(lhs[k] - rhs[k]) for k in lhs) <= 1e-12
+    types = np.arange(pt.n_points) % 2 if types is None else types
+    _, wa = energy_of(v, types, s0=5.5, sigma=1.0)
+    _, wb = energy_of(t, types, s0=5.5, sigma=1.0)
+    fa, fb = v.gradient(*wa), t.gradient(*wb)
+    assert np.abs(fa - fb).max() <= 1e-11 * np.abs(fb).max()
+
+
+def _arrays(pt):
+    K = pt.n_tets
+    return (pt.points.copy(), K, pt._V[:K].copy(), pt._O[:K].copy(), pt._NB[:K].copy(), pt._NF[:K].copy(),
+            pt._E[:K].copy(), pt._FE.copy(), pt._fstate.copy())
+
+
+def test_local_repair_mends_a_move_that_no_flip_unfolds(monkeypatch):
+    """One step of the melted bilayer (N = 512, sigma = 1, dt = 0.01, 1500 steps in) that turns
+    a tetrahedron inside out which no single flip unfolds. Without the local re-triangulation
+    the repair gives up and undoes everything (the move would be bisected); with it the move is
+    repaired in one go, by re-triangulated regions, into the fresh build."""
+    d = np.load(DATA / "periodic_unfold_512.npz")
+    p0, p1, box = d["p0"], d["p1"], d["box"]
+    monkeypatch.setattr(periodic, "MAX_BISECTIONS", 0)
+    off = PeriodicTriangulation.from_points(p0, box)
+    off.local_repair = False
+    before = _arrays(off)
+    assert not off.repair(p1)
+    assert off.last_status == "inverted"
+    for a, b in zip(before, _arrays(off)):
+        np.testing.assert_array_equal(a, b)  # rolled back: the triangulation of p0, bit for bit
+    pt = PeriodicTriangulation.from_points(p0, box)
+    assert pt.repair(p1)
+    assert pt.counters["local_repairs"] >= 1 and pt.counters["bisections"] == 0
+    _assert_equals_fresh(pt)
+
+
+def test_local_repair_after_random_displacements(monkeypatch):
+    """Every point displaced by 0.05 spacings per axis, five times: slivers turn inside out that
+    no flip unfolds, and the regions around them are re-triangulated (no bisection); each repair
+    gives the fresh build. At 0.1 spacings some regions reach around the box and fail: the
+    journal then undoes the whole repair, regions already written included, and the bisected
+    move is exact."""
+    n = 512
+    p, box = data.random_points(n, seed=5)
+    pt = PeriodicTriangulation.from_points(p, box)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        p = p + rng.normal(scale=0.05, size=p.shape)
+        assert pt.repair(p)
+        _assert_equals_fresh(pt)
+    assert pt.counters["local_repairs"] >= 5
+    assert pt.counters["bisections"] == 0
+    q = p + rng.normal(scale=0.1, size=p.shape)
+    monkeypatch.setattr(periodic, "MAX_BISECTIONS", 0)
+    before = _arrays(pt)
+    assert not pt.repair(q)
+    assert pt.last_status == "inverted"
+    for a, b in zip(before, _arrays(pt)):
+        np.testing.assert_array_equal(a, b)
+    monkeypatch.setattr(periodic, "MAX_BISECTIONS", 3)
+    assert pt.repair(q)
+    assert pt.counters["bisections"] >= 1
+    _assert_equals_fresh(pt)
+
+
+def test_retriangulated_regions_are_the_delaunay_triangulation():
+    """Regions of every size (a tetrahedron with its neighbours, the stars of its vertices, of
+    theirs) cut out of a Delaunay triangulation and filled again give the same triangulation:
+    the same classes, canonical offsets, neighbours and mirrors, and an edge table whose freed
+    and new facet slots keep every edge once."""
+    n = 512
+    p, box = data.random_points(n, seed=9)
+    pt = PeriodicTriangulation.from_points(p, box)
+    keys = pt.canonical_keys()
+    rng = np.random.default_rng(2)
+    for size in (1, 3, 12):
+        seeds = rng.choice(pt.n_tets, size=size, replace=False).astype(np.int64)
+        et = (pt._E, pt._FE, pt._ffree, pt._fstate)
+        status, K, n_regions = PF.retriangulate(pt.points, box, pt._V, pt._O, pt._NB, pt._NF, et, pt.n_tets, seeds)
+        assert status == PF.OK and n_regions >= 1
+        pt.n_tets = K
+        pt.version += 1
+        np.testing.assert_array_equal(pt.canonical_keys(), keys)
+        _assert_clean(pt.check(), n)
+    _assert_equals_fresh(pt)
+
+
+def test_damage_along_an_interface_that_reaches_around_the_box():
+    """One step of a tense bilayer (N = 512, sigma = 4, dt = 0.0025, 20000 steps in) whose damage
+    after the flips (51 tetrahedra along the interface) makes one cluster, and its regions reach
+    around the box: re-triangulated one seed at a time instead, with no bisection, into the fresh
+    build."""
+    d = np.load(DATA / "periodic_wrap_512.npz")
+    pt = PeriodicTriangulation.from_points(d["p0"], d["box"])
+    assert pt.repair(d["p1"])
+    assert pt.counters["local_repairs"] >= 2 and pt.counters["bisections"] == 0
+    _assert_equals_fresh(pt)
