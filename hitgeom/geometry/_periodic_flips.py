@@ -45,6 +45,11 @@ INSPHERE_RTOL = 1e-12
 FLAT = 1e-12
 #: rounds of local re-triangulation of what the Delaunay flips leave, each followed by flips
 MAX_LOCAL_ROUNDS = 4
+#: the local re-triangulation is not tried on more damaged tetrahedra than max(MIN_DAMAGE_CAP,
+#: K // DAMAGE_FRACTION): past that (a move far larger than a dynamics step) the regions cost
+#: more than a fresh build, and the repair gives up at once (the caller bisects or rebuilds)
+MIN_DAMAGE_CAP = 64
+DAMAGE_FRACTION = 16
 
 
 @njit(cache=True, inline="always")
@@ -1074,6 +1079,14 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
     # otherwise nothing is journaled from here and a failure means a rebuild
     if left and not local:
         return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_INVERTED, n23, n32)
+    if left:
+        n_left = 0
+        for y in range(n_inv):
+            t = inverted[y]
+            if not dead[t] and R2[t] < 0.0:
+                n_left += 1
+        if n_left > max(MIN_DAMAGE_CAP, K // DAMAGE_FRACTION):  # as below: not worth mending locally
+            return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_INVERTED, n23, n32)
     journal = left
     et[4][0][0] = journal
     if journal:  # room for every tetrahedron once, and for a facet per flip
@@ -1193,8 +1206,8 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
         if ns == 0:
             break
         status = PL.OK
-        if rounds == MAX_LOCAL_ROUNDS or not local:
-            status = PL.FAIL_SIZE
+        if rounds == MAX_LOCAL_ROUNDS or not local or ns > max(MIN_DAMAGE_CAP, K // DAMAGE_FRACTION):
+            status = PL.FAIL_SIZE  # damage this widespread costs more to mend locally than a rebuild
         else:
             rounds += 1
             if ws[0].shape[0] < cap:
