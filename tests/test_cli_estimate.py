@@ -72,6 +72,7 @@ def test_estimate_a_simulated_tissue_writes_json_and_figure(table, tmp_path, cap
     assert json.loads(capsys.readouterr().out)["sigma"] == rec["sigma"]
 
 
+@pytest.mark.slow  # over 8 s: the full suite runs it
 def test_rasterize_then_estimate_the_label_stack(table, tmp_path, capsys):
     snap = table / "work" / "s0-5.700_sigma-2.0000_r0" / "snapshot_2.npz"
     stack = tmp_path / "stack.ome.tif"

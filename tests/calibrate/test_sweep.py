@@ -56,6 +56,7 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     assert not (work / "sim").exists() and (work / state_name(2)).exists()
 
 
+@pytest.mark.slow  # over 8 s: the full suite runs it
 def test_sweep_on_dask_resumes_without_recomputing_and_writes_tidy_tables(tmp_path):
     camp = Campaign.from_dict(TINY)
     out = tmp_path / "table"
