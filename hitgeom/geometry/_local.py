@@ -166,6 +166,32 @@ def star_region(S, NB, seeds, rings, in_r, stamp, vmark, smark, first):
 
 
 @njit(cache=True)
+def local_delaunay(P, lo, hi, w):
+    """The Delaunay triangulation of a region's ``w`` points ``P[4:4 + w]`` (within ``lo``,
+    ``hi``) by Bowyer-Watson, inside a super-tetrahedron far around them whose vertices it writes
+    to ``P[:4]``. Returns ``(status, S, NB, C, R2, n_tets)`` of :mod:`._bowyer_watson`.
+
+    Room for the tetrahedra: a Delaunay triangulation of m points has at most m (m - 3) / 2 (the
+    bound that matters for small regions, whose scratch arrays are most of their cost)."""
+    ext = 0.0
+    for d in range(3):
+        ext = max(ext, hi[d] - lo[d])
+    sgn = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
+    for s in range(4):
+        for d in range(3):
+            P[s, d] = 0.5 * (lo[d] + hi[d]) + 20.0 * ext * sgn[s, d]
+    m_l = 4 + w
+    lcap = min(m_l * (m_l - 3) // 2 + 16, 12 * m_l + 1024)
+    SL, NL, CL, RL = BW.init(P, 0, lcap)
+    span = np.empty(3)
+    for d in range(3):
+        span[d] = max(hi[d] - lo[d], 1e-300)
+    ins = BW.morton_order(P[4:4 + w], lo, span, 10) + 4
+    status, nl, _ = BW.insert(P, ins, SL, NL, CL, RL, 1, 0)
+    return status, SL, NL, CL, RL, nl
+
+
+@njit(cache=True)
 def face_key(a, b, c, m):
     """One integer for the unordered triple (a, b, c) of vertices below m."""
     if a > b:
@@ -336,23 +362,7 @@ def _fill(V, S, NB, C, R2, n_tets, seeds, rings, tmark, vmark, smark, stamp, pen
             VL[4 + i, d] = x
             lo[d] = min(lo[d], x)
             hi[d] = max(hi[d], x)
-    ext = 0.0
-    for d in range(3):
-        ext = max(ext, hi[d] - lo[d])
-    sgn = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
-    for s in range(4):
-        for d in range(3):
-            VL[s, d] = 0.5 * (lo[d] + hi[d]) + 20.0 * ext * sgn[s, d]
-    # room for the tetrahedra: a Delaunay triangulation of m points has at most m (m - 3) / 2
-    # (the bound that matters for the small regions, whose scratch arrays are most of their cost)
-    m_l = 4 + w
-    lcap = min(m_l * (m_l - 3) // 2 + 16, 12 * m_l + 1024)
-    SL, NL, CL, RL = BW.init(VL, 0, lcap)
-    span = np.empty(3)
-    for d in range(3):
-        span[d] = max(hi[d] - lo[d], 1e-300)
-    ins = BW.morton_order(VL[4:], lo, span, 10) + 4
-    status, nl, _ = BW.insert(VL, ins, SL, NL, CL, RL, 1, 0)
+    status, SL, NL, CL, RL, nl = local_delaunay(VL, lo, hi, w)
     if status != BW.OK:
         return FAIL_BUILD, n_tets, empty
     # match the boundary faces; the inner tet of each is on the side away from the outside apex

@@ -28,7 +28,7 @@ from numba import njit
 from . import _periodic_local as PL
 from ._bowyer_watson import morton_order
 from ._periodic_build import translation, vertex_position
-from ._simplex import _cross, local_edge, local_index
+from ._simplex import _cross, local_edge, local_index, orient4
 
 OK = 0
 #: faces are left violated that no flip removes (a degenerate flip, an edge of degree > 3, a flip
@@ -50,15 +50,6 @@ MAX_LOCAL_ROUNDS = 4
 #: more than a fresh build, and the repair gives up at once (the caller bisects or rebuilds)
 MIN_DAMAGE_CAP = 64
 DAMAGE_FRACTION = 16
-
-
-@njit(cache=True, inline="always")
-def _orient4(p0, p1, p2, p3):
-    a0, a1, a2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
-    b0, b1, b2 = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
-    c0, c1, c2 = p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]
-    x0, x1, x2 = _cross(b0, b1, b2, c0, c1, c2)
-    return a0 * x0 + a1 * x1 + a2 * x2
 
 
 @njit(cache=True)
@@ -128,7 +119,7 @@ def _work_position(X, box, wv, wo, q):
 def _write(X, box, V, O, T, wv, wo, q0, q1, q2, q3):
     """Write tetrahedron T with the work vertices ``wv[q]`` at offsets ``wo[q]`` (one common
     frame), positively oriented (the first two swapped if needed), with canonical offsets."""
-    o = _orient4(_work_position(X, box, wv, wo, q0), _work_position(X, box, wv, wo, q1),
+    o = orient4(_work_position(X, box, wv, wo, q0), _work_position(X, box, wv, wo, q1),
                  _work_position(X, box, wv, wo, q2), _work_position(X, box, wv, wo, q3))
     if o < 0.0:
         q0, q1 = q1, q0
@@ -416,7 +407,7 @@ def _orient_scale(X, box, V, O, t):
     e = 0.0
     for p in (p1, p2, p3):
         e = max(e, (p[0] - p0[0]) ** 2 + (p[1] - p0[1]) ** 2 + (p[2] - p0[2]) ** 2)
-    return _orient4(p0, p1, p2, p3), e * np.sqrt(e)
+    return orient4(p0, p1, p2, p3), e * np.sqrt(e)
 
 
 @njit(cache=True, inline="always")
@@ -429,7 +420,7 @@ def _positive_with(X, box, V, O, t, x, q):
     e = 0.0
     for i in range(1, 4):
         e = max(e, (p[i][0] - p[0][0]) ** 2 + (p[i][1] - p[0][1]) ** 2 + (p[i][2] - p[0][2]) ** 2)
-    return _orient4(p[0], p[1], p[2], p[3]) > FLAT * e * np.sqrt(e)
+    return orient4(p[0], p[1], p[2], p[3]) > FLAT * e * np.sqrt(e)
 
 
 @njit(cache=True)
@@ -1117,9 +1108,9 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                 f0 = vertex_position(X, box, V, O, t, xs[0])
                 f1 = vertex_position(X, box, V, O, t, xs[1])
                 f2 = vertex_position(X, box, V, O, t, xs[2])
-                o0 = _orient4(f0, f1, pa, pb)
-                o1 = _orient4(f1, f2, pa, pb)
-                o2 = _orient4(f2, f0, pa, pb)
+                o0 = orient4(f0, f1, pa, pb)
+                o1 = orient4(f1, f2, pa, pb)
+                o2 = orient4(f2, f0, pa, pb)
                 if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
                     n_passed += 1
                     continue

@@ -36,9 +36,9 @@ import numpy as np
 from numba import njit
 
 from . import _bowyer_watson as BW
-from ._local import face_key, star_region
+from ._local import face_key, local_delaunay, star_region
 from ._periodic_build import translation
-from ._simplex import _EDGE_A, _EDGE_B, _cross
+from ._simplex import _EDGE_A, _EDGE_B, orient4
 
 OK = 0
 FAIL_WRAP = 1  # the region reaches around the box (or is not connected through its faces)
@@ -71,15 +71,6 @@ def region(V, NB, seeds, rings, in_r, stamp, vmark, smark):
     ``smark`` the tetrahedra of each star as it is walked. Returns ``(R, r)``, r = -1 past
     ``._local.MAX_REGION`` tetrahedra."""
     return star_region(V, NB, seeds, rings, in_r, stamp, vmark, smark, 0)
-
-
-@njit(cache=True, inline="always")
-def _orient_pts(p0, p1, p2, p3):
-    a0, a1, a2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
-    b0, b1, b2 = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
-    c0, c1, c2 = p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]
-    x0, x1, x2 = _cross(b0, b1, b2, c0, c1, c2)
-    return a0 * x0 + a1 * x1 + a2 * x2
 
 
 @njit(cache=True)
@@ -216,23 +207,7 @@ def plan(X, box, V, O, NB, NF, E, R, in_r, stamp, ridx, vmark, vstamp, vloc, fla
         if skeys[i] == skeys[i + 1]:
             return FAIL_MATCH, z1, z2, z4, z4, z4, z6, z1, z1, z1, z1, z1  # not a manifold region
     # ---- the local Delaunay triangulation, in a super-tetrahedron far around the points
-    ext = 0.0
-    for d in range(3):
-        ext = max(ext, hi[d] - lo[d])
-    sgn = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
-    for s in range(4):
-        for d in range(3):
-            P[s, d] = 0.5 * (lo[d] + hi[d]) + 20.0 * ext * sgn[s, d]
-    m_l = 4 + w
-    # a Delaunay triangulation of m points has at most m (m - 3) / 2 tetrahedra (the bound that
-    # matters for small regions, whose scratch arrays are most of their cost)
-    lcap = min(m_l * (m_l - 3) // 2 + 16, 12 * m_l + 1024)
-    SL, NL, CL, RL = BW.init(P, 0, lcap)
-    span = np.empty(3)
-    for d in range(3):
-        span[d] = max(hi[d] - lo[d], 1e-300)
-    ins = BW.morton_order(P[4:], lo, span, 10) + 4
-    st, nl, _ = BW.insert(P, ins, SL, NL, CL, RL, 1, 0)
+    st, SL, NL, CL, RL, nl = local_delaunay(P, lo, hi, w)
     if st != BW.OK:
         return FAIL_BUILD, z1, z2, z4, z4, z4, z6, z1, z1, z1, z1, z1
     # ---- match the boundary faces; the inner tetrahedron of each is on the side away from the
@@ -252,8 +227,8 @@ def plan(X, box, V, O, NB, NF, E, R, in_r, stamp, ridx, vmark, vstamp, vloc, fla
             pa = P[SL[T, k]]
             pb = bapex[i]
             p0, p1, p2 = P[4 + g0], P[4 + g1], P[4 + g2]
-            o_in = _orient_pts(p0, p1, p2, pa)
-            o_out = _orient_pts(p0, p1, p2, pb)
+            o_in = orient4(p0, p1, p2, pa)
+            o_out = orient4(p0, p1, p2, pb)
             fmatch[T, k] = i
             if (o_in > 0.0) != (o_out > 0.0) and o_in != 0.0 and o_out != 0.0:
                 if inner[i] >= 0:
@@ -308,7 +283,7 @@ def plan(X, box, V, O, NB, NF, E, R, in_r, stamp, ridx, vmark, vstamp, vloc, fla
         e = 0.0
         for pp in (p1, p2, p3):
             e = max(e, (pp[0] - p0[0]) ** 2 + (pp[1] - p0[1]) ** 2 + (pp[2] - p0[2]) ** 2)
-        if _orient_pts(p0, p1, p2, p3) <= FLAT_MARGIN * flat * e * np.sqrt(e):
+        if orient4(p0, p1, p2, p3) <= FLAT_MARGIN * flat * e * np.sqrt(e):
             return FAIL_FLAT, z1, z2, z4, z4, z4, z6, z1, z1, z1, z1, z1
         for k in range(4):
             i = fmatch[T, k]

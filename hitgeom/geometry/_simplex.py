@@ -103,6 +103,16 @@ def regular_sources(D, E, K, rel_tol):
 
 
 @njit(cache=True, inline="always")
+def orient4(p0, p1, p2, p3):
+    """Six times the signed volume of the tetrahedron of the points (3-tuples) p0 .. p3."""
+    a0, a1, a2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+    b0, b1, b2 = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
+    c0, c1, c2 = p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]
+    x0, x1, x2 = _cross(b0, b1, b2, c0, c1, c2)
+    return a0 * x0 + a1 * x1 + a2 * x2
+
+
+@njit(cache=True, inline="always")
 def sub(P, i, j):
     """P[i] - P[j] as a tuple."""
     return P[i, 0] - P[j, 0], P[i, 1] - P[j, 1], P[i, 2] - P[j, 2]
