@@ -6,9 +6,10 @@ Usage: python benchmarks/bench_step.py [--sizes 512 4096] [--steps 100] [--warmu
 A fluid bilayer (s0 = 5.5, sigma = 1) is first run for ``--warmup`` steps, then ``--steps``
 steps are timed from the same state: with a fresh triangulation every step, and with the
 kinetic triangulation kept and repaired between steps (``SimParams(kinetic=True)``). Each step
-is tessellation + forces + update, as ``hitgeom.sim.step`` does it; freud's
-``Voronoi().compute`` is timed on the positions of every 10th step of the first mode, in the
-same process, with ``--freud-threads`` threads (0: freud's default, all cores). hitgeom runs on
+is tessellation + forces + update, as ``hitgeom.sim.step`` does it. The modes take turns in
+chunks of ``CHUNK`` steps (each on its own trajectory), so that a slow spell of a shared machine
+falls on all of them alike; freud's ``Voronoi().compute`` is timed once per chunk of the first
+mode, on its positions, in the same process, with ``--freud-threads`` threads (0: freud's default, all cores). hitgeom runs on
 one thread.
 
 ``--modes periodic`` (not in the default modes) times the periodic triangulation of the originals
@@ -25,6 +26,9 @@ import argparse
 import time
 
 import numpy as np
+
+#: steps each mode runs before the next takes its turn
+CHUNK = 10
 
 
 def main(argv=None):
@@ -63,26 +67,33 @@ def main(argv=None):
         fbox = freud.box.Box(*box)
         voro = freud.locality.Voronoi()
         rows, t_freud, rows_reasons = [], [], {}
+        # the modes take turns in chunks of CHUNK steps, each on its own trajectory from the same
+        # state, so that the machine's slow spells fall on all of them alike
+        runs = {}
         for mode in args.modes:
             engine = {"kinetic": KineticTriangulation, "periodic": PeriodicEngine}.get(mode, lambda b: None)(box)
-            rng = np.random.default_rng(7)
-            s, times = s0, []
             if engine is not None:
-                engine.tessellate(s.positions)  # the first build is not a repair
+                engine.tessellate(s0.positions)  # the first build is not a repair
                 engine.counters.update({k: 0 for k in engine.counters})
-            for k in range(args.steps):
-                t0 = time.perf_counter()
-                s, _ = step(s, p, rng, engine)
-                times.append(time.perf_counter() - t0)
-                if mode == args.modes[0] and k % 10 == 0:
+            runs[mode] = {"engine": engine, "rng": np.random.default_rng(7), "state": s0, "times": []}
+        for k0 in range(0, args.steps, CHUNK):
+            for mode in args.modes:
+                r = runs[mode]
+                for k in range(k0, min(k0 + CHUNK, args.steps)):
                     t0 = time.perf_counter()
-                    voro.compute((fbox, s.positions - box / 2))
+                    r["state"], _ = step(r["state"], p, r["rng"], r["engine"])
+                    r["times"].append(time.perf_counter() - t0)
+                if mode == args.modes[0]:
+                    t0 = time.perf_counter()
+                    voro.compute((fbox, r["state"].positions - box / 2))
                     t_freud.append(time.perf_counter() - t0)
-            c = _counters(engine)
-            rows.append((mode, 1e3 * np.median(times), c))
+        for mode in args.modes:
+            r = runs[mode]
+            engine = r["engine"]
+            rows.append((mode, 1e3 * np.median(r["times"]), _counters(engine)))
             rows_reasons[mode] = dict(engine.reasons) if engine is not None else {}
             if mode == "periodic" and args.passes:
-                passes = _periodic_passes(engine, s, p)
+                passes = _periodic_passes(engine, r["state"], p)
         f = 1e3 * np.median(t_freud)
         for mode, ms, c in rows:
             full = f"{c['full_rebuilds']}/{args.steps}" if c else f"{args.steps}/{args.steps}"

@@ -50,7 +50,10 @@ def main(argv=None):
     rel, bad, rel_fresh = [], 0, []
     order = np.random.default_rng(0)
     for i in range(args.steps):
-        a = kt.tessellate(s.positions, gradients=True)
+        # the engine's tessellation is the one the step itself made (one engine call per step,
+        # as in a run: the periodic engine's choice of what to repair follows the steps)
+        s_next, info = step(s, p, rd, kt)
+        a = info.tessellation
         b = tessellate(s.positions, box, gradients=True)
         same = (np.array_equal(a.n_faces, b.n_faces) and np.allclose(a.volumes, b.volumes, rtol=1e-11, atol=1e-13)
                 and np.allclose(a.areas, b.areas, rtol=1e-11, atol=1e-13))
@@ -68,7 +71,7 @@ def main(argv=None):
         if not same or rel[-1] > 5e-11:
             bad += 1
             print(f"step {i}: differs (geometry equal: {same}, force difference {rel[-1]:.2e})")
-        s, _ = step(s, p, rd, kt)
+        s = s_next
     c = kt.counters
     if args.engine == "periodic":
         print(f"N = {args.n}, {args.warmup} steps in, periodic engine: {bad} of {args.steps} steps differ from a "
@@ -76,15 +79,14 @@ def main(argv=None):
         if rel_fresh:
             print(f"two fresh builds (points in another order): force difference max {max(rel_fresh):.1e}, "
                   f"median {np.median(rel_fresh):.1e} of the largest force")
-        # each loop calls the engine twice (the comparison, then the step on the same points)
-        print(f"engine calls {c['steps']}: repaired {c['repairs']}, rebuilt {c['full_rebuilds']} (the first "
-              f"build included), handed over {c['handed_over']}; flips per step {c['flips'] / args.steps:.0f}; "
+        print(f"engine calls {c['steps']}: repaired {c['repairs']} ({c['from_previous']} from the triangulation "
+              f"of two steps back), rebuilt {c['full_rebuilds']} (the first build included), handed over "
+              f"{c['handed_over']}; flips per step {c['flips'] / args.steps:.0f}; "
               f"regions re-triangulated {c['local_rebuilds']}, moves bisected {c['bisections']}; "
               f"why repairs gave up: {kt.reasons or 'never'}")
         worst = np.argsort(rel)[::-1][:5]
         print("largest force differences at steps " + ", ".join(f"{i} ({rel[i]:.1e})" for i in worst))
         return
-    # each loop calls the engine twice (the comparison, then the step on the same points)
     print(f"N = {args.n}, {args.warmup} steps in: {bad} of {args.steps} steps differ from a fresh build; "
           f"force difference max {max(rel):.1e}, median {np.median(rel):.1e} of the largest force")
     if rel_fresh:

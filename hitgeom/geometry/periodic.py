@@ -48,6 +48,15 @@ LOCAL_REPAIR = True
 #: repairs between two renumberings of the tetrahedra and facets along a Morton curve
 REORDER_EVERY = 25
 
+#: which kept triangulation :class:`PeriodicEngine` repairs each step ("auto": the one that
+#: has needed fewer flips, the latest or the one of two steps back)
+ALTERNATE = "auto"
+#: steps of :class:`PeriodicEngine` between two tries of the triangulation it is not repairing
+PROBE_EVERY = 64
+#: :class:`PeriodicEngine` repairs the triangulation of two steps back while its flips stay
+#: below this fraction of the latest's (it costs a copy of the latest to try it)
+ALTERNATE_GAIN = 0.75
+
 _STATUS = {PF.OK: "ok", PF.FAIL_STUCK: "stuck", PF.FAIL_CAPACITY: "capacity", PF.FAIL_INVERTED: "inverted"}
 
 
@@ -282,6 +291,17 @@ class PeriodicTriangulation:
             :func:`~hitgeom.geometry.tessellate`).
         """
         return PeriodicVoronoi(self, zero_area_tol)
+
+    def copy(self) -> "PeriodicTriangulation":
+        """An independent copy (arrays, counters and renumbering clock), e.g. to keep the
+        triangulation of an earlier step while this one is repaired."""
+        new = PeriodicTriangulation.__new__(PeriodicTriangulation)
+        new.__dict__.update(self.__dict__)
+        for name in ("_X", "_V", "_O", "_NB", "_NF", "_E", "_FE", "_ffree", "_fstate"):
+            setattr(new, name, getattr(self, name).copy())
+        new.counters = dict(self.counters)
+        new.reasons = dict(self.reasons)
+        return new
 
     # ------------------------------------------------------------------ moving points
     def repair(self, points, *, max_flips: int | None = None) -> bool:
@@ -567,20 +587,36 @@ class PeriodicEngine:
     """An engine for :func:`hitgeom.sim.step` on the periodic triangulation: what a run with
     ``SimParams(engine="periodic")`` steps with.
 
-    ``tessellate(points)`` returns the :class:`PeriodicVoronoi` of the points from the kept
+    ``tessellate(points)`` returns the :class:`PeriodicVoronoi` of the points from a kept
     triangulation, repaired by flips or, where they fail, rebuilt (:meth:`PeriodicTriangulation.update`),
     so every result is a fresh build's. Where the points have no periodic triangulation of the
     originals (small or degenerate boxes) it hands over to a
     :class:`~hitgeom.geometry.kinetic.KineticTriangulation` for good.
 
+    Two triangulations are kept: the latest step's and the one before. Where the dynamics
+    oscillates with period two (an Euler step that overshoots the cusps of the energy at
+    degenerate vertices goes back and forth between two topologies: at the interface from
+    sigma ~ 0.5 at dt = 0.0025, and in the melted bulk at dt = 0.01), the triangulation of two
+    steps back is the closer one, and repairing it takes a fraction of the flips (N = 512,
+    sigma = 2.4, dt = 0.0025: 107 flips instead of 606 per step). With ``alternate="auto"`` the
+    engine repairs whichever of the two has needed fewer flips, trying the other after 2, 4, 8
+    ... steps and then every ``PROBE_EVERY`` steps (with a copy of the latest triangulation,
+    where it has been repairing that one). Both end at the same Delaunay triangulation; only the order of the facets, and
+    so the last bits of sums over them, depends on the choice, which depends only on the points
+    since the last :meth:`reset`.
+
     Parameters
     ----------
     box : float or (3,) array_like of float
+    alternate : {"auto", "always", "never"}, optional
+        Which kept triangulation each step repairs: chosen by the flips it took (default
+        ``ALTERNATE``), always the one of two steps back, or always the latest.
 
     Attributes
     ----------
     tri : PeriodicTriangulation or None
-        The kept triangulation (None before the first call, or once handed over).
+        The triangulation of the last call's points (None before the first call, or once
+        handed over).
     counters : dict
         ``steps``, ``repairs`` (steps mended by flips and local re-triangulation),
         ``full_rebuilds`` (fresh builds, the first one included, the image-shell engine's once
@@ -588,7 +624,8 @@ class PeriodicEngine:
         triangulation), ``handed_over`` (steps done by the image-shell engine) and ``flips``: the
         keys :class:`hitgeom.sim.Simulation` logs, as for
         :class:`~hitgeom.geometry.kinetic.KineticTriangulation`; also ``bisections`` (moves
-        split in halves because a re-triangulation failed).
+        split in halves because a re-triangulation failed) and ``from_previous`` (steps that
+        repaired the triangulation of two steps back).
     reasons : dict
         Why repairs failed (``inverted``, ``stuck``, ``capacity``: see
         :meth:`PeriodicTriangulation.repair`), counted per failed step.
@@ -596,21 +633,35 @@ class PeriodicEngine:
         Flips of the last call.
     """
 
-    def __init__(self, box):
+    def __init__(self, box, *, alternate: str = ALTERNATE):
+        if alternate not in ("auto", "always", "never"):
+            raise ValueError(f"alternate must be 'auto', 'always' or 'never'; got {alternate!r}")
         self.box = as_box(box)
+        self.alternate = alternate
         self.tri = None
         self._fallback = None
         self.counters = {"steps": 0, "repairs": 0, "full_rebuilds": 0, "local_rebuilds": 0, "bisections": 0,
-                         "handed_over": 0, "flips": 0}
+                         "handed_over": 0, "flips": 0, "from_previous": 0}
         self.reasons = {}
         self.last_flips = 0
-        self._before = {"flips": 0, "local_repairs": 0, "bisections": 0}
+        self._reset_choice()
+
+    def _reset_choice(self) -> None:
+        self._previous = None  # the triangulation of the step before tri's, where kept
+        self._from_previous = self.alternate == "always"  # what the steps repair
+        self._mean = {False: 0.0, True: 0.0}  # running mean of the flips of each choice
+        self._count = {False: 0, True: 0}
+        # steps between tries of the other choice: 2, 4, 8 ... up to PROBE_EVERY, so that a run
+        # settles early (the first repair keeps a copy and the second tries it)
+        self._interval = 1
+        self._since_probe = 1
 
     def reset(self) -> None:
-        """Forget the kept triangulation: the next call builds afresh, so what follows depends
+        """Forget the kept triangulations: the next call builds afresh, so what follows depends
         only on the points from here on (as :meth:`KineticTriangulation.reset`; a run resets at
         every checkpoint, which keeps a resumed run bit for bit the same)."""
         self.tri = None
+        self._reset_choice()
         if self._fallback is not None:
             self._fallback.reset()
 
@@ -623,19 +674,24 @@ class PeriodicEngine:
         if self._fallback is not None:
             return self._handed_over(points, gradients)
         if self.tri is not None and self.tri.n_points == len(points):
-            ok = self.tri.repair(points)
-            tc = self.tri.counters
-            self.last_flips = tc["flips"] - self._before["flips"]
-            self.counters["flips"] += self.last_flips
-            self.counters["local_rebuilds"] += tc["local_repairs"] - self._before["local_repairs"]
-            self.counters["bisections"] += tc["bisections"] - self._before["bisections"]
-            self._before = {k: tc[k] for k in self._before}
+            use_previous = self._choose()
+            target = self._previous if use_previous else self.tri
+            if not use_previous:
+                # a copy of the latest where the next step repairs (or tries) it as the previous
+                keep = self.alternate != "never" and (self._from_previous or self._since_probe >= self._interval)
+                self._previous = self.tri.copy() if keep else None
+            ok, flips = self._repair(target, points)
+            self._record(use_previous, flips)
+            if use_previous:
+                self.counters["from_previous"] += 1
+                self._previous = self.tri if ok else None
+                self.tri = target
             if ok:
                 self.counters["repairs"] += 1
                 return self.tri.voronoi()
-            self.reasons[self.tri.last_status] = self.reasons.get(self.tri.last_status, 0) + 1
+            self.reasons[target.last_status] = self.reasons.get(target.last_status, 0) + 1
         self.tri = PeriodicTriangulation.from_points(points, self.box)
-        self._before = dict.fromkeys(self._before, 0)
+        self._previous = None
         if self.tri is None:
             from .kinetic import KineticTriangulation
 
@@ -643,6 +699,40 @@ class PeriodicEngine:
             return self._handed_over(points, gradients)
         self.counters["full_rebuilds"] += 1
         return self.tri.voronoi()
+
+    def _choose(self) -> bool:
+        """Whether this step repairs the triangulation of two steps back."""
+        self._since_probe += 1
+        if self._previous is None or self.alternate == "never":
+            return False
+        if self.alternate == "always":
+            return True
+        if self._since_probe > self._interval:  # try the choice not taken
+            self._since_probe = 0
+            self._interval = min(2 * self._interval, PROBE_EVERY)
+            return not self._from_previous
+        return self._from_previous
+
+    def _repair(self, tri: PeriodicTriangulation, points) -> tuple[bool, int]:
+        """Repair ``tri`` for ``points``, counting its flips, local repairs and bisections."""
+        c = tri.counters
+        before = c["flips"], c["local_repairs"], c["bisections"]
+        ok = tri.repair(points)
+        flips = c["flips"] - before[0]
+        self.last_flips = flips
+        self.counters["flips"] += flips
+        self.counters["local_rebuilds"] += c["local_repairs"] - before[1]
+        self.counters["bisections"] += c["bisections"] - before[2]
+        return ok, flips
+
+    def _record(self, from_previous: bool, flips: int) -> None:
+        """Update the running mean of the flips of the choice just made, and the choice."""
+        self._count[from_previous] += 1
+        # the mean of the first few, then a running mean of the last few
+        self._mean[from_previous] += max(0.25, 1.0 / self._count[from_previous]) * (flips - self._mean[from_previous])
+        if self.alternate != "auto" or 0 in self._count.values():
+            return
+        self._from_previous = self._mean[True] < ALTERNATE_GAIN * self._mean[False]
 
     def _handed_over(self, points, gradients):
         fb = self._fallback

@@ -221,6 +221,88 @@ def test_engine_steps_equal_fresh_builds():
     assert c["repairs"] >= 0.9 * (c["steps"] - 1)
 
 
+def _oscillating_and_drifting(n=216, steps=40, seed=3):
+    """Two sequences of points: one that jumps back and forth between two configurations (a
+    tenth of a spacing apart, with a little noise, as an Euler step that overshoots), one that
+    drifts the same distance smoothly."""
+    p, box = data.random_points(n, seed=seed)
+    rng = np.random.default_rng(seed)
+    jump = rng.normal(scale=0.1, size=p.shape)
+    osc = [p + (k % 2) * jump + rng.normal(scale=1e-3, size=p.shape) for k in range(steps)]
+    drift = [p + (k / steps) * 3 * jump for k in range(steps)]
+    return box, osc, drift
+
+
+@pytest.mark.parametrize("alternate", ["auto", "always", "never"])
+def test_engine_equals_fresh_builds_whichever_triangulation_it_repairs(alternate):
+    """Every choice of what to repair (the latest triangulation or that of two steps back) gives
+    a fresh build's tessellation and forces at every step, on points that oscillate and on
+    points that drift."""
+    box, osc, drift = _oscillating_and_drifting()
+    types = np.arange(len(osc[0])) % 2
+    for seq in (osc, drift):
+        engine = PeriodicEngine(box, alternate=alternate)
+        for q in seq:
+            v = engine.tessellate(q)
+            t = tessellate(q % box, box)
+            np.testing.assert_allclose(v.volumes, t.volumes, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(v.areas, t.areas, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(v.n_faces, t.n_faces)
+            _, wa = energy_of(v, types, s0=5.5, sigma=1.0)
+            _, wb = energy_of(t, types, s0=5.5, sigma=1.0)
+            assert np.abs(v.gradient(*wa) - t.gradient(*wb)).max() <= 1e-11 * np.abs(t.gradient(*wb)).max()
+        c = engine.counters
+        assert c["full_rebuilds"] == 1 and c["repairs"] == len(seq) - 1
+        if alternate == "never":
+            assert c["from_previous"] == 0
+        if alternate == "always":
+            assert c["from_previous"] == len(seq) - 2  # all but the first repair, which keeps a copy
+
+
+def test_auto_repairs_the_previous_triangulation_where_the_points_oscillate():
+    """``alternate="auto"`` settles on the triangulation of two steps back where the points
+    go back and forth (and needs far fewer flips there than the latest), and on the latest
+    where they drift (trying the other only at its probes)."""
+    box, osc, drift = _oscillating_and_drifting(steps=3 * periodic.PROBE_EVERY)
+    flips = {}
+    for name, seq in (("osc", osc), ("drift", drift)):
+        for alternate in ("auto", "never"):
+            engine = PeriodicEngine(box, alternate=alternate)
+            for q in seq:
+                engine.tessellate(q)
+            flips[name, alternate] = engine.counters["flips"]
+            if alternate == "auto":
+                flips[name, "from_previous"] = engine.counters["from_previous"]
+    repairs = len(osc) - 1
+    # tries of the other choice: after 2, 4, 8 ... steps, then every PROBE_EVERY
+    tries = int(np.log2(periodic.PROBE_EVERY)) + repairs // periodic.PROBE_EVERY + 1
+    assert flips["osc", "from_previous"] >= repairs - tries
+    assert flips["osc", "auto"] < 0.2 * flips["osc", "never"]
+    assert flips["drift", "from_previous"] <= tries
+    assert flips["drift", "auto"] < 1.1 * flips["drift", "never"]
+
+
+def test_engine_choice_is_reproducible_from_a_reset_and_checked():
+    """The choice depends only on the points since the last reset (what a resumed run needs), a
+    copy of a triangulation is independent of it, and an unknown choice is refused."""
+    box, osc, _ = _oscillating_and_drifting(steps=20)
+    runs = []
+    engine = PeriodicEngine(box)
+    for _ in range(2):
+        engine.reset()
+        runs.append([engine.tessellate(q).facet_areas.copy() for q in osc])
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
+    pt = PeriodicTriangulation.from_points(osc[0], box)
+    keys = pt.canonical_keys().copy()
+    other = pt.copy()
+    assert other.repair(osc[1])
+    np.testing.assert_array_equal(pt.canonical_keys(), keys)
+    assert pt.counters["repairs"] == 0 and other.counters["repairs"] == 1
+    with pytest.raises(ValueError, match="alternate must be"):
+        PeriodicEngine(box, alternate="sometimes")
+
+
 def _assert_equals_fresh(pt, types=None):
     """The repaired triangulation ``pt`` against a fresh build of its points (wrapped): the same
     tetrahedra by periodic class, a clean structure, and the fresh tessellation (facet shifts
