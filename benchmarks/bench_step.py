@@ -9,8 +9,8 @@ kinetic triangulation kept and repaired between steps (``SimParams(kinetic=True)
 is tessellation + forces + update, as ``hitgeom.sim.step`` does it. The modes take turns in
 chunks of ``CHUNK`` steps (each on its own trajectory), so that a slow spell of a shared machine
 falls on all of them alike; freud's ``Voronoi().compute`` is timed once per chunk of the first
-mode, on its positions, in the same process, with ``--freud-threads`` threads (0: freud's default, all cores). hitgeom runs on
-one thread.
+mode, on its positions, in the same process, with ``--freud-threads`` threads (0: freud's
+default, all cores). hitgeom runs on one thread.
 
 ``--modes periodic`` (not in the default modes) times the periodic triangulation of the originals
 (``hitgeom.geometry.periodic.PeriodicEngine``, ``SimParams(engine="periodic")``): its
