@@ -882,17 +882,19 @@ def _local_repair(X, box, V, O, NB, NF, C, R2, dead, free, n_free, K, K0, seeds,
 
 
 @njit(cache=True)
-def _damage(X, box, V, O, NB, NF, C, R2, dead, K, faces):
-    """What the flips left: the live tetrahedra that are flat or inverted and, with ``faces``,
-    both tetrahedra of every face still violated (counted first, then listed: an array grown
-    inside the loop would slow the whole pass)."""
+def _damage(X, box, V, O, NB, NF, C, R2, dead, K, passed):
+    """What the flips left: the live tetrahedra that are flat or inverted, and both tetrahedra of
+    every face still violated among the tetrahedra ``passed`` marks (those with a face the flips
+    passed over, and their neighbours across it: a face no flip touched keeps its test's result,
+    so only those can still be violated). Counted first, then listed (an array grown inside the
+    loop would slow the whole pass); in the order of a scan of every tetrahedron."""
     ns = 0
     for t in range(K):
         if dead[t]:
             continue
         if R2[t] < 0.0:
             ns += 1
-        elif faces:
+        elif passed[t]:
             for k in range(4):
                 if violates(X, box, V, O, NB, NF, C, R2, t, k):
                     ns += 2
@@ -906,7 +908,7 @@ def _damage(X, box, V, O, NB, NF, C, R2, dead, K, faces):
         if R2[t] < 0.0:
             seeds[ns] = t
             ns += 1
-        elif faces:
+        elif passed[t]:
             for k in range(4):
                 if violates(X, box, V, O, NB, NF, C, R2, t, k):
                     seeds[ns] = t
@@ -1086,7 +1088,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
     # room for the flips: each pushes at most two more tetrahedra than it pops, and frees one slot
     stack = _room(stack, top, 2 * max_flips + 64)
     free = _room(free, n_free, max_flips + 8)
-    n_passed = 0  # faces passed over
+    passed = np.zeros(cap, dtype=np.bool_)  # tetrahedra with a face passed over, and their neighbours
     rounds = 0
     while True:
         while top > 0:
@@ -1112,7 +1114,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                 o1 = orient4(f1, f2, pa, pb)
                 o2 = orient4(f2, f0, pa, pb)
                 if o0 == 0.0 or o1 == 0.0 or o2 == 0.0:
-                    n_passed += 1
+                    _pass(passed, NB, t, k)
                     continue
                 if (o0 > 0) == (o1 > 0) == (o2 > 0):
                     # 2-3: the outer neighbours must be distinct and none of t, n
@@ -1123,7 +1125,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                     ys[1] = n
                     ys[2] = -1
                     if not _distinct(ext, ys):
-                        n_passed += 1
+                        _pass(passed, NB, t, k)
                         continue
                     if K + 1 > cap and n_free == 0:
                         if journal:
@@ -1150,7 +1152,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                 elif (o2 > 0) != (o0 > 0) and (o2 > 0) != (o1 > 0):
                     odd = 2
                 if odd < 0:
-                    n_passed += 1
+                    _pass(passed, NB, t, k)
                     continue
                 ip0 = xs[odd]
                 ip1 = xs[(odd + 1) % 3]
@@ -1158,7 +1160,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                 m = NB[t, ir]  # across (a, p0, p1)
                 ln_r = local_index(V, n, V[t, ir])
                 if NB[n, ln_r] != m or R2[m] < 0.0 or not _same_translate(V, O, NB, NF, t, ir, k, ln_r):
-                    n_passed += 1
+                    _pass(passed, NB, t, k)
                     continue  # the edge has degree > 3 (or the third tetrahedron is damaged)
                 # link condition over the six outer faces
                 p0v = V[t, ip0]
@@ -1173,7 +1175,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                 ys[1] = n
                 ys[2] = m
                 if not _distinct(ext, ys):
-                    n_passed += 1
+                    _pass(passed, NB, t, k)
                     continue
                 if journal:
                     _flip_log(V, O, NB, NF, E, t, n, m, ext, K0, jt)
@@ -1192,7 +1194,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                     return _undo(V, O, NB, NF, C, R2, dead, free, n_free, K, K0, fstate0, et, jt, FAIL_INVERTED,
                                  n23, n32)
                 return FAIL_STUCK, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, n_regions
-        seeds = _damage(X, box, V, O, NB, NF, C, R2, dead, K, n_passed > 0)
+        seeds = _damage(X, box, V, O, NB, NF, C, R2, dead, K, passed)
         ns = seeds.shape[0]
         if ns == 0:
             break
@@ -1212,7 +1214,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
                              FAIL_CAPACITY if status == _LOCAL_CAPACITY else FAIL_INVERTED, n23, n32)
             st = FAIL_CAPACITY if status == _LOCAL_CAPACITY else FAIL_STUCK
             return st, compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead), n23, n32, n_regions
-        n_passed = 0
+        passed[:] = False
         stack = _room(stack, top, new.shape[0] + 2 * max_flips + 64)
         for i in range(new.shape[0]):
             stack[top] = new[i]
@@ -1222,6 +1224,13 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
             et = (E, FE, ffree, fstate, _facet_room(et[4], max_flips + 8))
     K = compact(V, O, NB, NF, E, C, R2, K, free, n_free, dead)
     return OK, K, n23, n32, n_regions
+
+
+@njit(cache=True, inline="always")
+def _pass(passed, NB, t, k):
+    """Mark the face k of t as passed over (both its tetrahedra)."""
+    passed[t] = True
+    passed[NB[t, k]] = True
 
 
 @njit(cache=True, inline="always")

@@ -325,15 +325,16 @@ def facet_table(X, box, FE, avec, cnum, wsum, zero_tol, N):
 @njit(cache=True)
 def face_gradient(tets, table, zero_tol, wv, ws, wf, N):
     """Gradient (N, 3) of ``sum_i wv_i v_i + sum_i ws_i s_i + sum_f wf_f a_f`` from the edge
-    table, summed over Delaunay faces (no rings).
+    table, per facet and per tetrahedron (no rings are walked).
 
     ``tets`` = ``(X, box, V, O, NB, NF, H, U, src, E, K)`` and ``table`` = ``(FE, slot, area,
     cen, nrm)`` (``wf`` and the compacted facet arrays in the order of ``slot``). Volume terms
-    per facet as in :func:`._gradients.weighted_gradient`. Facet-area terms per Voronoi edge
-    (h_1 -> h_2 counterclockwise about the facet's normal n, m any point of the facet's plane):
-    the edge's triangle has area ``n . (h_1 - m) x (h_2 - m) / 2``, whose gradient is
-    ``(h_2 - m) x n / 2`` with respect to h_1 and ``-(h_1 - m) x n / 2`` with respect to h_2; over
-    the two edges at a vertex m drops out, which is the ring formula ``(h_next - h_prev) x n / 2``.
+    per facet as in :func:`._gradients.weighted_gradient`. Facet-area terms per tetrahedron t
+    and each of its six edges (facet f, normal n): h_t sits on f's ring between the circumcentres
+    of the two neighbours across the faces that hold the edge, and ``d a_f / d h_t = (h_next -
+    h_prev) x n / 2`` (the gradient of the ring's triangles ``n . (h_i - m) x (h_{i+1} - m) / 2``,
+    m any point of the plane, which drops out). The neighbours' centres are taken relative to
+    h_t, so the difference keeps its digits.
     Then ``dh/dp`` once per tetrahedron, in its own frame.
     """
     X, box, V, O, NB, NF, H, U, src, E, K = tets
@@ -373,53 +374,42 @@ def face_gradient(tets, table, zero_tol, wv, ws, wf, N):
             nn[f, 1] = nrm[q, 1]
             nn[f, 2] = nrm[q, 2]
     gh = np.zeros((K, 3))
-    P = np.empty((4, 3))
+    D = np.empty((4, 3))
     for t in range(K):
         if cf[E[t, 0]] == 0.0 and cf[E[t, 1]] == 0.0 and cf[E[t, 2]] == 0.0 and cf[E[t, 3]] == 0.0 \
                 and cf[E[t, 4]] == 0.0 and cf[E[t, 5]] == 0.0:
             continue  # no facet of t carries a facet-area term
-        _tet_positions(X, box, V, O, t, P)
+        # the four neighbours' circumcentres in t's frame, relative to t's
         for k in range(4):
-            n = NB[t, k]
-            if n < t or (n == t and NF[t, k] < k):
-                continue
             hn0, hn1, hn2 = _neighbour_centre(box, V, O, NB, NF, H, t, k)
-            # the three edges' terms summed here, written once per face
-            gt0 = gt1 = gt2 = 0.0
-            gn0 = gn1 = gn2 = 0.0
-            for j in range(3):
-                lu, lv, sg = _face_edge(V, t, k, j)
-                f = E[t, local_edge(min(lu, lv), max(lu, lv))]
-                c = cf[f]
-                if c == 0.0:
-                    continue
-                # d(area)/dh_t and d(area)/dh_n, with the midpoint of u, v as m (any point of
-                # the plane): h_n -> h_t counterclockwise when sg > 0
-                m0 = 0.5 * (P[lu, 0] + P[lv, 0])
-                m1 = 0.5 * (P[lu, 1] + P[lv, 1])
-                m2 = 0.5 * (P[lu, 2] + P[lv, 2])
-                s = c * sg
-                n0 = s * nn[f, 0]
-                n1 = s * nn[f, 1]
-                n2 = s * nn[f, 2]
-                # sg > 0: h_1 = h_n, h_2 = h_t: grad_t = -(h_n - m) x n, grad_n = (h_t - m) x n
-                # (times c / 2, folded into n); sg < 0 swaps the roles, which the sign does
-                x0, x1, x2 = _cross(hn0 - m0, hn1 - m1, hn2 - m2, n0, n1, n2)
-                y0, y1, y2 = _cross(H[t, 0] - m0, H[t, 1] - m1, H[t, 2] - m2, n0, n1, n2)
-                gt0 -= x0
-                gt1 -= x1
-                gt2 -= x2
-                gn0 += y0
-                gn1 += y1
-                gn2 += y2
-            T = src[t]
-            gh[T, 0] += gt0
-            gh[T, 1] += gt1
-            gh[T, 2] += gt2
-            T = src[n]
-            gh[T, 0] += gn0
-            gh[T, 1] += gn1
-            gh[T, 2] += gn2
+            D[k, 0] = hn0 - H[t, 0]
+            D[k, 1] = hn1 - H[t, 1]
+            D[k, 2] = hn2 - H[t, 2]
+        gt0 = gt1 = gt2 = 0.0
+        for e in range(6):
+            f = E[t, e]
+            c = cf[f]
+            if c == 0.0:
+                continue
+            a = _EDGE_A[e]
+            b = _EDGE_B[e]
+            k1 = off_edge_vertex(a, b)
+            k2 = 6 - a - b - k1
+            if V[t, b] < V[t, a]:
+                a, b = b, a
+            # the faces opposite k1 and k2 hold the edge; h_t sits between their neighbours'
+            # centres on the facet's ring, after the one across k1 where sg = +1 (as in
+            # _face_edge): d(area)/dh_t = (h_next - h_prev) x n / 2, the 1/2 folded into c
+            s = -c * _parity(a, b, k2, k1)
+            x0, x1, x2 = _cross(D[k1, 0] - D[k2, 0], D[k1, 1] - D[k2, 1], D[k1, 2] - D[k2, 2],
+                                nn[f, 0], nn[f, 1], nn[f, 2])
+            gt0 += s * x0
+            gt1 += s * x1
+            gt2 += s * x2
+        T = src[t]
+        gh[T, 0] += gt0
+        gh[T, 1] += gt1
+        gh[T, 2] += gt2
     for T in range(K):
         g0 = gh[T, 0]
         g1 = gh[T, 1]
