@@ -93,7 +93,8 @@ def estimate(tissue, *, calibration=None, s0: float | None = None, signatures=ES
     Returns
     -------
     EstimateResult
-        ``.sigma`` (map, median, ci68, ci95, below_detection, upper95), ``.s0``,
+        ``.sigma`` (map, median, ci68, ci95, upper95, lower95, below_detection, upper_open,
+        above_range), ``.s0``,
         ``.per_signature``, ``.consistency``, ``.warnings``; ``.to_dict()`` for JSON.
 
     Raises
@@ -286,6 +287,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
                   "given": True}
         p_s0 = np.ones(1)
     s0_res.pop("upper95", None)
+    s0_res.pop("lower95", None)
     # detection: is the best sigma = 0 fit acceptable?
     d2 = float(2.0 * (m - logl[:, 0].max()))
     # ... or is the whole 95 % range below the smallest tension the table resolves?
@@ -294,6 +296,13 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     below = d2 < DETECTION_DCHI2 or sigma["upper95"] < floor
     sigma["below_detection"] = bool(below)
     sigma["delta_chi2_sigma0"] = d2
+    # the other end: does the table's largest tension fit as well as the best? Then the upper end
+    # of the interval is the table's, not the data's; where the fit still improves at the edge,
+    # the tissue reads at or above the calibrated range
+    d2_top = float(2.0 * (m - logl[:, -1].max()))
+    sigma["delta_chi2_top"] = d2_top
+    sigma["upper_open"] = bool(d2_top < DETECTION_DCHI2)
+    sigma["above_range"] = bool(sigma["upper_open"] and not below and int(np.argmax(lu)) == len(model.u) - 1)
     consistency = {"chi2": chi2_min, "dof": int(dof), "p_value": p_value, "consistent": bool(p_value >= 0.01),
                    "error_scale_factor": float(np.sqrt(scale))}
     if p_value < 0.01:

@@ -90,10 +90,11 @@ def quantiles(x, density, qs):
 
 
 def summarize_1d(u, logpost_u, transform):
-    """MAP, median and 68 / 95 % equal-tailed intervals of a 1D posterior given on u."""
+    """MAP, median, 68 / 95 % equal-tailed intervals and one-sided 95 % bounds of a 1D posterior
+    given on u."""
     p = np.exp(logpost_u - logpost_u.max())
-    q = quantiles(u, p, [0.5, 0.16, 0.84, 0.025, 0.975, 0.95])
+    q = quantiles(u, p, [0.5, 0.16, 0.84, 0.025, 0.975, 0.95, 0.05])
     return {"map": float(transform(u[np.argmax(p)])), "median": float(transform(q[0])),
             "ci68": [float(transform(q[1])), float(transform(q[2]))],
             "ci95": [float(transform(q[3])), float(transform(q[4]))],
-            "upper95": float(transform(q[5]))}, p / max(_trapezoid(p, u), 1e-300)
+            "upper95": float(transform(q[5])), "lower95": float(transform(q[6]))}, p / max(_trapezoid(p, u), 1e-300)

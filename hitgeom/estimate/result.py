@@ -61,8 +61,12 @@ class EstimateResult:
         ``map`` (mode of the marginal posterior in u = log10(sigma + 0.01)), ``median``, ``ci68``
         and ``ci95`` (equal-tailed), ``upper95`` (one-sided 95 % bound), ``below_detection``
         (True when sigma = 0 fits as well as the best fit, Delta chi2 < 3.84, or when the
-        one-sided 95 % bound lies below the smallest positive sigma of the table) and
-        ``delta_chi2_sigma0``.
+        one-sided 95 % bound lies below the smallest positive sigma of the table),
+        ``delta_chi2_sigma0``; at the other end ``lower95`` (one-sided 95 % bound),
+        ``delta_chi2_top`` (of the best fit at the table's largest sigma), ``upper_open`` (that
+        fit is within Delta chi2 < 3.84 of the best: the upper ends of the intervals are the
+        table's, not the data's) and ``above_range`` (open, and the fit still improves at the
+        table's largest sigma: the tissue reads at or above the calibrated range).
     s0 : dict
         ``map``, ``median``, ``ci68``, ``ci95``, ``given``.
     per_signature : DataFrame
@@ -110,10 +114,13 @@ class EstimateResult:
     def verdict(self) -> str:
         """What the estimate says, in one word: ``unlike_model`` (the signatures disagree with
         each other beyond what the model allows: consistency p < :data:`UNLIKE_MODEL_P`; no
-        tension is read off), ``below_detection`` or ``estimate``."""
+        tension is read off), ``below_detection``, ``above_range`` (the tissue reads at or above
+        the table's largest tension, which bounds it from below only) or ``estimate``."""
         if self.consistency["p_value"] < UNLIKE_MODEL_P or self._tense_yet_undetected:
             return "unlike_model"
-        return "below_detection" if self.sigma["below_detection"] else "estimate"
+        if self.sigma["below_detection"]:
+            return "below_detection"
+        return "above_range" if self.sigma.get("above_range") else "estimate"
 
     @property
     def _tense_yet_undetected(self) -> bool:
@@ -143,8 +150,15 @@ class EstimateResult:
             return text
         if s["below_detection"]:
             return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension)"
-        return (f"sigma = {s['median']:.3g} (68 %: {s['ci68'][0]:.3g}-{s['ci68'][1]:.3g}; "
+        top = float(np.max(self.sigma_grid))
+        if self.verdict == "above_range":
+            return (f"at or above the calibrated range: sigma > {s['lower95']:.3g} at 95 % in units of the model's "
+                    f"energy per l0^2 (the table ends at sigma = {top:g} and cannot say how much higher)")
+        text = (f"sigma = {s['median']:.3g} (68 %: {s['ci68'][0]:.3g}-{s['ci68'][1]:.3g}; "
                 f"95 %: {s['ci95'][0]:.3g}-{s['ci95'][1]:.3g}) in units of the model's energy per l0^2")
+        if s.get("upper_open"):
+            text += f"; the data do not exclude the table's largest tension ({top:g}), which sets the upper ends"
+        return text
 
     def responses(self) -> str:
         """Which signatures depart from the model's no-tension values, and which way: as the

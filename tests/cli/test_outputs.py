@@ -111,7 +111,13 @@ def _no_work(monkeypatch):
     def started(*a, **k):
         raise AssertionError("the work started before the output was checked")
 
-    for mod, name in ((inputs, "load_tissue"), (inputs, "load_simulated"), (sim.SimParams, "from_toml")):
+    import hitgeom.cli.estimate as cli_estimate
+    import hitgeom.cli.measure as cli_measure
+
+    # where the loaders are used, too: a command module that imported one by name keeps its own
+    # reference (and one first imported here would keep the patch for good)
+    for mod, name in ((inputs, "load_tissue"), (inputs, "load_simulated"), (sim.SimParams, "from_toml"),
+                      (cli_estimate, "load_tissue"), (cli_measure, "load_tissue")):
         monkeypatch.setattr(mod, name, started)
     import hitgeom.calibrate as cal
     monkeypatch.setattr(cal.Campaign, "from_toml", started)

@@ -64,6 +64,32 @@ def test_no_tension_is_reported_below_detection_and_a_large_one_is_not(model):
     assert r0.sigma["upper95"] < 0.1
 
 
+def test_a_tension_beyond_the_table_is_bounded_from_below_only(model):
+    """The synthetic curves go on beyond the table's sigma = 4: a tissue at sigma = 8 reads at or
+    above the range, with a lower bound that holds; where the data do not exclude the top of the
+    table the intervals say their upper end is the table's; a resolved tension says neither."""
+    rng = np.random.default_rng(8)
+    high = [infer(model, *syn.draw(rng, 5.5, 8.0, 250), 250) for _ in range(30)]
+    tops = [r for r in high if r.verdict == "above_range"]
+    assert len(tops) >= 20
+    for r in tops:
+        assert r.sigma["upper_open"] and r.sigma["delta_chi2_top"] < 3.841
+        assert r.sigma["lower95"] < 8.0 and r.sigma["lower95"] > 0.3
+        assert r.statement.startswith(f"at or above the calibrated range: sigma > {r.sigma['lower95']:.3g} at 95 %")
+        assert "sigma = 4" in r.statement
+        assert r.to_dict()["verdict"] == "above_range"
+    mid = infer(model, *syn.draw(np.random.default_rng(2), 5.5, 0.3, 2000), 2000)
+    assert mid.verdict == "estimate" and not mid.sigma["upper_open"] and not mid.sigma["above_range"]
+    assert mid.sigma["delta_chi2_top"] > 3.841 and "largest tension" not in mid.statement
+    assert mid.sigma["lower95"] < 0.3 < mid.sigma["upper95"]
+    wide = [infer(model, *syn.draw(rng, 5.5, 3.0, 60), 60) for _ in range(30)]
+    open_estimates = [r for r in wide if r.verdict == "estimate" and r.sigma["upper_open"]]
+    assert open_estimates
+    assert all("do not exclude the table's largest tension (4)" in r.statement for r in open_estimates)
+    zero = infer(model, *syn.draw(np.random.default_rng(1), 5.5, 0.0, 250), 250)
+    assert zero.verdict == "below_detection" and not zero.sigma["above_range"]
+
+
 def test_s0_is_estimated_from_the_data_or_taken_as_given(model):
     rng = np.random.default_rng(5)
     m, cov = syn.draw(rng, 5.62, 1.0, 250)
