@@ -81,7 +81,7 @@ def relink(NB, x, old, new):
                 return
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def move_tet(S, NB, C, R2, src, dst):
     """Move tetrahedron src into slot dst, relinking its neighbours."""
     for x in range(4):
@@ -90,6 +90,22 @@ def move_tet(S, NB, C, R2, src, dst):
         relink(NB, NB[src, x], src, dst)
     C[dst, 0], C[dst, 1], C[dst, 2] = C[src, 0], C[src, 1], C[src, 2]
     R2[dst] = R2[src]
+
+
+@njit(cache=True, inline="always")
+def pair_open_face(ekey, eval_, ne, key, value):
+    """Pair a new tetrahedron's face with the open face of the same ``key`` among the ``ne``
+    waiting in ``ekey`` / ``eval_`` (removing it), or make it wait. Returns ``(value of the
+    partner or -1, ne)``."""
+    for e in range(ne):
+        if ekey[e] == key:
+            found = eval_[e]
+            ekey[e] = ekey[ne - 1]
+            eval_[e] = eval_[ne - 1]
+            return found, ne - 1
+    ekey[ne] = key
+    eval_[ne] = value
+    return -1, ne + 1
 
 
 @njit(cache=True)
@@ -305,24 +321,13 @@ def insert(V, order, S, NB, C, R2, n_tets, start):
                 lo_ = min(u, w)
                 hi_ = max(u, w)
                 key = lo_ * (V.shape[0] + 1) + hi_
-                found = -1
-                for e in range(ne):
-                    if ekey[e] == key:
-                        found = e
-                        break
-                if found >= 0:
-                    # the open face waiting for this edge: (tet slot * 4 + local face)
-                    T2 = eval_[found] // 4
-                    x2 = eval_[found] % 4
+                # the open face waiting for this edge: (tet slot * 4 + local face)
+                other, ne = pair_open_face(ekey, eval_, ne, key, ids[i] * 4 + x)
+                if other >= 0:
+                    T2 = other // 4
+                    x2 = other % 4
                     NB[ids[i], x] = T2
                     NB[T2, x2] = ids[i]
-                    ne -= 1
-                    ekey[found] = ekey[ne]
-                    eval_[found] = eval_[ne]
-                else:
-                    ekey[ne] = key
-                    eval_[ne] = ids[i] * 4 + x
-                    ne += 1
         if ne != 0:
             return FAIL_TOPOLOGY, n_tets, last
         last = ids[0]

@@ -56,6 +56,15 @@ def translation(V, O, NB, NF, t, k):
 
 
 @njit(cache=True, inline="always")
+def tet_positions(X, box, V, O, t, P):
+    """The four vertices of tetrahedron t at their offsets, into P (4, 3)."""
+    for x in range(4):
+        v = V[t, x]
+        for d in range(3):
+            P[x, d] = X[v, d] + O[t, x, d] * box[d]
+
+
+@njit(cache=True, inline="always")
 def edge_vectors(X, box, V, O, t):
     """Vertex 0 of tetrahedron t at its offset, and the edges from it to vertices 1, 2, 3."""
     p0 = vertex_position(X, box, V, O, t, 0)

@@ -52,7 +52,7 @@ MIN_DAMAGE_CAP = 64
 DAMAGE_FRACTION = 16
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sphere(X, box, V, O, C, R2, t):
     """Store the circumsphere of tetrahedron t (in its frame); False (R2 = -1) if it is flat or
     inverted."""
@@ -115,7 +115,7 @@ def _work_position(X, box, wv, wo, q):
     return (X[v, 0] + wo[q, 0] * box[0], X[v, 1] + wo[q, 1] * box[1], X[v, 2] + wo[q, 2] * box[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _write(X, box, V, O, T, wv, wo, q0, q1, q2, q3):
     """Write tetrahedron T with the work vertices ``wv[q]`` at offsets ``wo[q]`` (one common
     frame), positively oriented (the first two swapped if needed), with canonical offsets."""

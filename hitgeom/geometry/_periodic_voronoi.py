@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._periodic_build import translation
+from ._periodic_build import tet_positions, translation
 from ._simplex import _EDGE_A, _EDGE_B, _cross, local_edge, local_index, off_edge_vertex, walk_ring
 
 
@@ -179,15 +179,6 @@ def _face_edge(V, t, k, j):
 
 
 @njit(cache=True, inline="always")
-def _tet_positions(X, box, V, O, t, P):
-    """The four vertices of t at their offsets, into P (4, 3)."""
-    for x in range(4):
-        v = V[t, x]
-        for d in range(3):
-            P[x, d] = X[v, d] + O[t, x, d] * box[d]
-
-
-@njit(cache=True, inline="always")
 def _neighbour_centre(box, V, O, NB, NF, H, t, k):
     """The circumcentre of t's neighbour across the face opposite k, in the frame of t."""
     n = NB[t, k]
@@ -217,7 +208,7 @@ def face_geometry(X, box, V, O, NB, NF, H, E, FE, K, N):
     vol = np.zeros(N)
     P = np.empty((4, 3))
     for t in range(K):
-        _tet_positions(X, box, V, O, t, P)
+        tet_positions(X, box, V, O, t, P)
         for k in range(4):
             n = NB[t, k]
             if n < t or (n == t and NF[t, k] < k):

@@ -3,10 +3,13 @@
 :class:`PeriodicTriangulation` holds one tetrahedron per periodic class (about 6.8 N for
 Poisson points), each as four vertex indices in ``0 .. N-1`` with a lattice offset per vertex,
 four face neighbours and the index of the shared face in each neighbour (the design of CGAL's
-``Periodic_3_triangulation_3``, struct-of-arrays). It is built from a fresh build's triangulation
-of the extended set (points plus image shell, :func:`._triangulate.triangulate`), keeping of each
-periodic tetrahedron the translate whose vertex of smallest index is the original point, and
-gluing faces by canonical keys; an edge table names the Voronoi facet of every edge.
+``Periodic_3_triangulation_3``, struct-of-arrays). It is built by Bowyer-Watson insertion on
+that structure (:mod:`._periodic_insert`: a start triangulation of a few points takes the others
+one at a time), or, for small sets and where an insertion declines (near-degenerate lattices),
+from a fresh build's triangulation of the extended set (points plus image shell,
+:func:`._triangulate.triangulate`), keeping of each periodic tetrahedron the translate whose
+vertex of smallest index is the original point and gluing faces by canonical keys; an edge
+table names the Voronoi facet of every edge.
 :meth:`PeriodicTriangulation.voronoi` computes the Voronoi tessellation from it
 (:class:`PeriodicVoronoi`: volumes, areas, face counts, facets with shifts, gradients) by sums
 over the Delaunay faces, :meth:`PeriodicTriangulation.check` verifies the structure, and
@@ -31,7 +34,9 @@ import numpy as np
 from . import _moments
 from . import _periodic_build as PB
 from . import _periodic_flips as PF
+from . import _periodic_insert as PI
 from . import _periodic_voronoi as PV
+from ._bowyer_watson import morton_order
 from ._arrays import Facets, Mesh
 from ._triangulate import FLAT_TOL, Triangulation, _grid, triangulate
 from ._validate import as_box, as_points, as_weights, wrap
@@ -56,6 +61,11 @@ PROBE_EVERY = 64
 #: :class:`PeriodicEngine` repairs the triangulation of two steps back while its flips stay
 #: below this fraction of the latest's (it costs a copy of the latest to try it)
 ALTERNATE_GAIN = 0.75
+
+#: points of the start triangulation of a build by insertion (:mod:`._periodic_insert`), spread
+#: over the box; sets of fewer than ``INSERT_MIN`` points are built through the extended set
+INSERT_SEED = 64
+INSERT_MIN = 128
 
 _STATUS = {PF.OK: "ok", PF.FAIL_STUCK: "stuck", PF.FAIL_CAPACITY: "capacity", PF.FAIL_INVERTED: "inverted"}
 
@@ -123,7 +133,10 @@ class PeriodicTriangulation:
     # ------------------------------------------------------------------ building
     @classmethod
     def from_points(cls, points, box, *, method: str = "auto") -> "PeriodicTriangulation | None":
-        """Build from a fresh triangulation of ``points`` (wrapped into the box first).
+        """Build the triangulation of ``points`` (wrapped into the box first): by insertion
+        (:meth:`by_insertion`) from ``INSERT_MIN`` points on with ``method="auto"``, otherwise
+        (or where that declines) from a fresh triangulation of the extended set
+        (:meth:`from_triangulation`). Both give the same tetrahedra.
 
         Parameters
         ----------
@@ -132,7 +145,8 @@ class PeriodicTriangulation:
         box : float or (3,) array_like of float
             Box side lengths.
         method : {"auto", "qhull"}, optional
-            The Delaunay engine of the fresh build (:func:`~hitgeom.geometry.tessellate`).
+            "auto": by insertion, else the extended set's numba Bowyer-Watson (with its Qhull
+            fall-back); "qhull": the extended set through Qhull (:func:`~hitgeom.geometry.tessellate`).
 
         Returns
         -------
@@ -145,7 +159,57 @@ class PeriodicTriangulation:
         """
         b = as_box(box)
         p = wrap(as_points(points), b)
+        if method == "auto" and p.shape[0] >= INSERT_MIN:
+            tri = cls.by_insertion(p, b)
+            if tri is not None:
+                return tri
         return cls.from_triangulation(triangulate(p, b, method), p, b)
+
+    @classmethod
+    def by_insertion(cls, points: np.ndarray, box: np.ndarray) -> "PeriodicTriangulation | None":
+        """Build by Bowyer-Watson insertion on the periodic structure (:mod:`._periodic_insert`):
+        ``INSERT_SEED`` of the wrapped ``points`` (float64), spread along a Morton curve, are
+        triangulated through the extended set, and the others are inserted in Morton order. None
+        where the start or an insertion fails (:meth:`from_points` then builds through the
+        extended set) or the result does not check out as :meth:`from_triangulation`'s does."""
+        n = points.shape[0]
+        X = np.ascontiguousarray(points, dtype=np.float64)
+        order = morton_order(X, np.zeros(3), box, 10)
+        pick = np.zeros(n, dtype=bool)
+        pick[order[np.linspace(0, n - 1, INSERT_SEED).round().astype(np.int64)]] = True
+        seed = np.flatnonzero(pick)  # increasing: the canonical offsets stay canonical
+        start = cls.from_triangulation(triangulate(X[seed], box, "auto"), X[seed], box)
+        if start is None:
+            return None
+        cap = int(8 * n + 64)
+        K = start.n_tets
+        V = np.empty((cap, 4), dtype=np.int64)
+        O = np.zeros((cap, 4, 3), dtype=np.int8)
+        NB = np.full((cap, 4), -1, dtype=np.int64)
+        NF = np.full((cap, 4), -1, dtype=np.int8)
+        V[:K] = seed[start._V[:K]]
+        O[:K], NB[:K], NF[:K] = start._O[:K], start._NB[:K], start._NF[:K]
+        C = np.empty((cap, 3))
+        R2 = np.empty(cap)
+        if not PI.spheres(X, box, V, O, C, R2, K):
+            return None
+        status, K = PI.insert(X, box, V, O, NB, NF, C, R2, K, order[~pick[order]], 0)
+        if status != PI.OK:
+            return None
+        if any(PB.structure_errors(X, box, V, O, NB, NF, K, n)):
+            return None
+        if not np.bincount(V[:K].ravel(), minlength=n).all():
+            return None
+        E, FE, F = PV.edge_table(V, O, NB, K, n, cap)
+        if F != n + K:
+            return None
+        tri = cls(X.copy(), np.asarray(box, dtype=np.float64), V, O, NB, NF, K, E, FE, F)
+        # every face's empty-sphere test once more, as a repair would (the insertions' predicates
+        # are not exact): a near-tie that came out the wrong way is flipped here
+        if tri._flip() != PF.OK:
+            return None
+        tri.counters.update({k: 0 for k in tri.counters})
+        return tri
 
     @classmethod
     def from_triangulation(cls, tri: Triangulation, points: np.ndarray, box: np.ndarray

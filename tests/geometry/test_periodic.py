@@ -81,6 +81,61 @@ def test_voronoi_equals_tessellate(n):
                                    t.facet_normals[np.argsort(t.facet_areas)][-100:], rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("case", ["random", "anisotropic", "bilayer", "slab"])
+def test_insertion_build_equals_the_extended_set_build(case):
+    """Bowyer-Watson on the periodic structure (PeriodicTriangulation.by_insertion, what
+    from_points uses from INSERT_MIN points on) gives the same periodic tetrahedra as the build
+    through the extended set, on random points, a 2:1:1 box, the simulator's bilayer and points
+    crowded into a slab (cavities along the dense layer)."""
+    rng = np.random.default_rng(11)
+    if case == "random":
+        p, box = data.random_points(700, seed=5)
+    elif case == "anisotropic":
+        box = np.array([12.0, 6.0, 5.0])
+        p = rng.uniform(0, 1, (360, 3)) * box
+    elif case == "bilayer":
+        s = initial_state(SimParams(n=512, s0=5.5, sigma=1.0, initial="bilayer", seed=2), seed=2)
+        p, box = s.positions, s.box
+    else:
+        box = np.array([8.0, 8.0, 8.0])
+        p = rng.uniform(0, 1, (400, 3)) * box
+        p[:250, 2] = 3.0 + 0.4 * rng.uniform(0, 1, 250)
+    box = np.asarray(box, dtype=float) * np.ones(3)
+    x = np.ascontiguousarray(p, dtype=float)
+    a = PeriodicTriangulation.by_insertion(x, box)
+    assert a is not None
+    _assert_clean(a.check(), len(x))
+    b = PeriodicTriangulation.from_triangulation(periodic.triangulate(x, box, "auto"), x, box)
+    np.testing.assert_array_equal(a.canonical_keys(), b.canonical_keys())
+    assert a.counters["flips"] == 0  # the closing sweep found nothing to flip
+    _assert_same_tessellation(a.voronoi(), tessellate(x, box))
+
+
+def test_insertion_build_on_near_lattices_is_exact_or_declines():
+    """Perturbed BCC and FCC lattices (cospherical to 1e-12 .. 1e-6 of a spacing): the build by
+    insertion either gives a clean Delaunay triangulation or None, and from_points then builds
+    through the extended set; exact lattices of 128 and more points decline."""
+    rng = np.random.default_rng(2)
+    built = declined = 0
+    for lattice in (data.bcc(5), data.fcc(4)):
+        p, box = lattice
+        box = np.asarray(box, dtype=float) * np.ones(3)
+        assert PeriodicTriangulation.by_insertion(np.ascontiguousarray(p, dtype=float), box) is None
+        for eps in (1e-12, 1e-9, 1e-6):
+            x = np.ascontiguousarray(periodic.wrap(p + eps * rng.standard_normal(p.shape), box))
+            a = PeriodicTriangulation.by_insertion(x, box)
+            if a is None:
+                declined += 1
+                a = PeriodicTriangulation.from_points(x, box)
+                if a is None:
+                    continue
+            else:
+                built += 1
+            _assert_clean(a.check(), len(x))
+            np.testing.assert_allclose(a.voronoi().volumes, tessellate(x, box).volumes, atol=1e-9)
+    assert built >= 3
+
+
 def test_bilayer_state_and_anisotropic_box():
     """The simulator's initial bilayer, and random points in a 2:1:1 box."""
     s = initial_state(SimParams(n=512, s0=5.5, sigma=1.0, initial="bilayer", seed=1), seed=1)
