@@ -16,6 +16,7 @@ A campaign file is TOML::
     extend_snapshots = 10        # a window that still drifts moves on by this many snapshots ...
     max_steps = 200000           # ... until the run settles or reaches this many steps
     keep_states = 4              # states kept per run (evenly over the final window)
+    dt_sigma = 4.0               # above this tension: dt / m and m times the steps, m = ceil(sigma / dt_sigma)
 
     [simulation]                 # any SimParams field except s0, sigma, seed, steps, initial
     n = 512
@@ -93,6 +94,12 @@ class Campaign:
     keep_states : int, optional
         States stored per run (``work/RUN_ID/snapshot_K.npz``), evenly over the final window;
         default all of the window's.
+    dt_sigma : float, optional
+        Tension above which the time step shrinks: a run at ``sigma > dt_sigma`` steps with
+        ``dt / m``, ``m = ceil(sigma / dt_sigma)`` (:meth:`time_step_divisor`), and every step
+        count of its protocol is ``m`` times larger, so it covers the same model times (the
+        explicit Euler step overshoots the interface's cusp by about ``dt * sigma``; see
+        docs/calibration.md, "The time step"). Default: one step for every tension.
     base : SimParams
         Everything else of the model (n, v0, Dr, dt, kv, kinetic ...).
     seed : int
@@ -109,6 +116,7 @@ class Campaign:
     extend_snapshots: int = 0
     max_steps: int | None = None
     keep_states: int | None = None
+    dt_sigma: float | None = None
     base: SimParams = field(default_factory=SimParams)
     seed: int = 0
     name: str = "campaign"
@@ -142,6 +150,9 @@ class Campaign:
             fail(f"max_steps ({self.max_steps}) is shorter than the first window, which ends at step {first_end}")
         if self.extend_snapshots and self.snapshots < 2 * BATCHES:
             fail(f"a window tested for drift needs at least {2 * BATCHES} snapshots ({BATCHES} batches of 2)")
+        if self.dt_sigma is not None and (isinstance(self.dt_sigma, bool) or not isinstance(self.dt_sigma, (int, float))
+                                          or not math.isfinite(self.dt_sigma) or self.dt_sigma <= 0):
+            fail(f"dt_sigma must be a positive number; got {self.dt_sigma!r}")
         if self.keep_states is not None and not 1 <= self.keep_states <= self.snapshots:
             fail(f"keep_states must be between 1 and snapshots ({self.snapshots}); got {self.keep_states}")
         object.__setattr__(self, "s0", tuple(sorted(float(v) for v in self.s0)))
@@ -163,7 +174,8 @@ class Campaign:
             if key not in camp:
                 raise ValueError(f"{source}: [campaign] needs a list {key} = [...]")
         proto = dict(data.get("protocol", {}))
-        known = {"equilibrate_steps", "snapshot_every", "snapshots", "extend_snapshots", "max_steps", "keep_states"}
+        known = {"equilibrate_steps", "snapshot_every", "snapshots", "extend_snapshots", "max_steps", "keep_states",
+                 "dt_sigma"}
         if set(proto) - known:
             raise ValueError(f"{source}: unknown [protocol] key(s) {', '.join(sorted(set(proto) - known))}; "
                              f"known: {', '.join(sorted(known))}")
@@ -184,7 +196,8 @@ class Campaign:
                              "s0": list(self.s0), "sigma": list(self.sigma)},
                 "protocol": {"equilibrate_steps": self.equilibrate_steps, "snapshot_every": self.snapshot_every,
                              "snapshots": self.snapshots, "extend_snapshots": self.extend_snapshots,
-                             "max_steps": self.max_steps, "keep_states": self.keep_states},
+                             "max_steps": self.max_steps, "keep_states": self.keep_states,
+                             "dt_sigma": self.dt_sigma},
                 "simulation": sim}
 
     @property
@@ -197,6 +210,13 @@ class Campaign:
         """The most steps a run may take."""
         return self.max_steps if self.max_steps is not None else self.steps
 
+    def time_step_divisor(self, sigma: float) -> int:
+        """``m``: a run at ``sigma`` steps with ``dt / m`` and ``m`` times the protocol's step counts
+        (1 up to ``dt_sigma``, then ``ceil(sigma / dt_sigma)``)."""
+        if self.dt_sigma is None or sigma <= self.dt_sigma:
+            return 1
+        return int(math.ceil(sigma / self.dt_sigma - 1e-9))
+
     def run_seed(self, s0: float, sigma: float, replicate: int) -> int:
         """The seed of one run: a function of the campaign seed and the run's own values only,
         so that adding grid points never changes the runs already made."""
@@ -208,18 +228,20 @@ class Campaign:
         the first replicate in grid order, later ones in :func:`spread_order` (so a partial
         replicate samples the whole grid)."""
         out = []
-        ckpt = math.gcd(self.snapshot_every, self.equilibrate_steps) if self.equilibrate_steps else self.snapshot_every
         grid = [(s0, sigma) for s0 in self.s0 for sigma in self.sigma]
         for rep in range(self.replicates):
             for s0, sigma in (grid if rep == 0 else [grid[k] for k in spread_order(len(grid))]):
-                    p = replace(self.base, s0=s0, sigma=sigma, seed=self.run_seed(s0, sigma, rep),
-                                steps=self.max_run_steps, initial="bilayer", types="default",
-                                trajectory_every=0, checkpoint_every=ckpt)
-                    out.append(RunSpec(run_id=run_id(s0, sigma, rep), s0=s0, sigma=sigma, replicate=rep,
-                                       params=p, equilibrate_steps=self.equilibrate_steps,
-                                       snapshot_every=self.snapshot_every, snapshots=self.snapshots,
-                                       extend_snapshots=self.extend_snapshots, max_steps=self.max_steps,
-                                       keep_states=self.keep_states))
+                m = self.time_step_divisor(sigma)
+                eq, every = m * self.equilibrate_steps, m * self.snapshot_every
+                ckpt = math.gcd(every, eq) if eq else every
+                p = replace(self.base, s0=s0, sigma=sigma, seed=self.run_seed(s0, sigma, rep),
+                            steps=m * self.max_run_steps, initial="bilayer", types="default",
+                            trajectory_every=0, checkpoint_every=ckpt, dt=self.base.dt / m)
+                out.append(RunSpec(run_id=run_id(s0, sigma, rep), s0=s0, sigma=sigma, replicate=rep,
+                                   params=p, equilibrate_steps=eq, snapshot_every=every, snapshots=self.snapshots,
+                                   extend_snapshots=self.extend_snapshots,
+                                   max_steps=None if self.max_steps is None else m * self.max_steps,
+                                   keep_states=self.keep_states))
         return out
 
 

@@ -32,6 +32,16 @@ def _model(table):
     return {k: v for k, v in table.items() if k not in IMPLEMENTATION_KEYS} if isinstance(table, dict) else table
 
 
+def _only_new_tensions_step_finer(old: dict, mine: dict) -> bool:
+    """Whether the protocols differ only by a ``dt_sigma`` given now, at or above every tension
+    of the stored grid: then no stored run's protocol changes, only the new tensions' does."""
+    a, b = dict(old.get("protocol", {})), dict(mine["protocol"])
+    if a.pop("dt_sigma", None) is not None or b.get("dt_sigma") is None:
+        return False
+    top = max(old.get("campaign", {}).get("sigma", [0.0]) or [0.0])
+    return b.pop("dt_sigma") >= top and a == b
+
+
 def _check_campaign(campaign: Campaign, outdir: Path) -> None:
     """A table directory belongs to one campaign protocol: refuse to mix in another."""
     stored = outdir / "campaign.json"
@@ -43,10 +53,13 @@ def _check_campaign(campaign: Campaign, outdir: Path) -> None:
         except ValueError:
             pass
         same = {k: _model(old.get(k)) == _model(mine[k]) for k in ("protocol", "simulation")}
+        if not same["protocol"] and _only_new_tensions_step_finer(old, mine):
+            same["protocol"] = True
         if not all(same.values()):
             what = ", ".join(k for k, v in same.items() if not v)
             raise ValueError(f"{outdir} holds runs of a campaign with another [{what}]; use a new output "
-                             "directory (only the grid and replicates may change between resumes)")
+                             "directory (only the grid and replicates may change between resumes, and dt_sigma be "
+                             "given at or above every tension already run)")
     outdir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(stored, json.dumps(mine, indent=2))
 

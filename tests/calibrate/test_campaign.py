@@ -77,3 +77,46 @@ def test_grid_values_are_checked_before_any_run(tmp_path):
         Campaign.from_toml(_toml(tmp_path, BASE.replace("s0 = [5.6, 5.4]\n", "")))
     with pytest.raises(FileNotFoundError, match="no such campaign file"):
         Campaign.from_toml(tmp_path / "missing.toml")
+
+
+def test_tensions_above_dt_sigma_step_finer_over_the_same_model_times(tmp_path):
+    """dt_sigma = 1: sigma = 1 keeps the step, sigma = 2.5 takes dt / 3 and three times the steps
+    of every stage (same model times, checkpoints on the snapshots), with the seeds unchanged."""
+    text = BASE.replace("sigma = [1.0, 0.0]", "sigma = [1.0, 0.0, 2.5]").replace(
+        "snapshot_every = 40", "snapshot_every = 40\nmax_steps = 300\ndt_sigma = 1.0")
+    c = Campaign.from_toml(_toml(tmp_path, text))
+    plain = Campaign.from_toml(_toml(tmp_path, BASE.replace("sigma = [1.0, 0.0]", "sigma = [1.0, 0.0, 2.5]")
+                                     .replace("snapshot_every = 40", "snapshot_every = 40\nmax_steps = 300")))
+    assert [c.time_step_divisor(s) for s in (0.0, 1.0, 1.01, 2.0, 2.5)] == [1, 1, 2, 2, 3]
+    for fine, coarse in zip(c.runs(), plain.runs()):
+        m = 3 if fine.sigma == 2.5 else 1
+        assert fine.run_id == coarse.run_id and fine.params.seed == coarse.params.seed
+        assert fine.params.dt == coarse.params.dt / m
+        assert fine.snapshot_steps == [m * s for s in coarse.snapshot_steps]
+        assert fine.max_steps == m * coarse.max_steps and fine.params.steps == m * coarse.params.steps
+        assert all(s % fine.params.checkpoint_every == 0 for s in fine.snapshot_steps)
+        times = [s * fine.params.dt for s in fine.snapshot_steps]
+        assert times == pytest.approx([s * coarse.params.dt for s in coarse.snapshot_steps], rel=1e-12)
+        if m == 1:
+            assert fine == coarse
+    assert Campaign.from_dict(c.to_dict()).runs() == c.runs()
+    with pytest.raises(ValueError, match="dt_sigma must be a positive number"):
+        Campaign.from_toml(_toml(tmp_path, BASE.replace("snapshot_every = 40", "snapshot_every = 40\ndt_sigma = 0")))
+
+
+def test_a_table_directory_takes_dt_sigma_only_at_or_above_its_tensions(tmp_path):
+    """A campaign.json written without dt_sigma (grid up to sigma = 1) resumes with dt_sigma = 1
+    and tensions beyond it (no stored run's protocol changes), not with dt_sigma = 0.5."""
+    from hitgeom.calibrate.sweep import _check_campaign
+
+    out = tmp_path / "table"
+    _check_campaign(Campaign.from_toml(_toml(tmp_path, BASE)), out)
+    wider = BASE.replace("sigma = [1.0, 0.0]", "sigma = [1.0, 0.0, 4.0]")
+    with pytest.raises(ValueError, match="dt_sigma be given at or above"):
+        _check_campaign(Campaign.from_toml(_toml(tmp_path, wider.replace(
+            "snapshot_every = 40", "snapshot_every = 40\ndt_sigma = 0.5"))), out)
+    _check_campaign(Campaign.from_toml(_toml(tmp_path, wider.replace(
+        "snapshot_every = 40", "snapshot_every = 40\ndt_sigma = 1.0"))), out)
+    with pytest.raises(ValueError, match=r"another \[protocol\]"):  # and from then on it stays
+        _check_campaign(Campaign.from_toml(_toml(tmp_path, wider.replace(
+            "snapshot_every = 40", "snapshot_every = 40\ndt_sigma = 2.0"))), out)
