@@ -119,10 +119,12 @@ def check_calibrate(d, out):
     assert agg.set_index(["s0", "sigma"]).loc[(5.5, 2.0), "registry_mean"] == pytest.approx(g.mean())
     rec = json.loads((d / "est" / "estimate.json").read_text())
     assert rec["input"]["kind"] == "tessellation" and rec["calibration"]
-    assert rec["verdict"] == "estimate"
+    # a snapshot of the sigma = 2 runs, the table's largest tension: it reads at or above the
+    # table's range, bounded from below above the next tension, 0.5, and not from above
+    assert rec["verdict"] == "above_range" and rec["sigma"]["upper_open"]
+    assert rec["statement"].startswith("at or above the calibrated range") and "sigma = 2" in rec["statement"]
     _ordered_interval(rec)
-    # a snapshot of the sigma = 2 runs reads above the table's next tension, 0.5
-    assert rec["sigma"]["ci95"][0] > 0.5
+    assert rec["sigma"]["ci95"][0] > 0.5 and rec["sigma"]["lower95"] > 0.5
 
 
 def check_paper(d, out):

@@ -39,7 +39,7 @@ def test_every_kernel_is_cached_and_the_warmup_covers_them():
     # engine = "periodic": compiled when needed
     assert outside <= {"hitgeom.geometry._local", "hitgeom.geometry._periodic_build",
                        "hitgeom.geometry._periodic_voronoi", "hitgeom.geometry._periodic_flips",
-                       "hitgeom.geometry._periodic_local"}
+                       "hitgeom.geometry._periodic_local", "hitgeom.geometry._periodic_insert"}
 
 
 def test_a_warm_cache_is_seen_as_warm(capsys):
