@@ -81,7 +81,7 @@ def relink(NB, x, old, new):
                 return
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def move_tet(S, NB, C, R2, src, dst):
     """Move tetrahedron src into slot dst, relinking its neighbours."""
     for x in range(4):

@@ -11,7 +11,7 @@ from numba import njit
 from ._simplex import _EDGE_A, _EDGE_B, off_edge_vertex, walk_ring
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _is_canonical(u, v, N, idx, shifts):
     """Orient the extended edge (u, v) as (a, b) with ``a`` original, if it represents its
     periodic facet; return (-1, -1) for the other edges of the same facet class."""
