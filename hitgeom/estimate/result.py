@@ -148,9 +148,11 @@ class EstimateResult:
             if responses:
                 text += "; " + responses
             return text
-        if s["below_detection"]:
-            return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension)"
         top = float(np.max(self.sigma_grid))
+        if s["below_detection"]:
+            either = (f"; the data do not exclude the table's largest tension, {top:g}, either"
+                      if s.get("upper_open") else "")
+            return f"below detection: sigma < {s['upper95']:.3g} at 95 % (consistent with no tension{either})"
         if self.verdict == "above_range":
             return (f"at or above the calibrated range: sigma > {s['lower95']:.3g} at 95 % in units of the model's "
                     f"energy per l0^2 (the table ends at sigma = {top:g} and cannot say how much higher)")

@@ -88,6 +88,12 @@ def test_a_tension_beyond_the_table_is_bounded_from_below_only(model):
     assert all("do not exclude the table's largest tension (4)" in r.statement for r in open_estimates)
     zero = infer(model, *syn.draw(np.random.default_rng(1), 5.5, 0.0, 250), 250)
     assert zero.verdict == "below_detection" and not zero.sigma["above_range"]
+    assert not zero.sigma["upper_open"] and "either" not in zero.statement
+    # five cells: consistent with no tension and with the table's top alike, and it says both
+    vague = [infer(model, *syn.draw(rng, 5.5, 0.0, 5), 5) for _ in range(20)]
+    both = [r for r in vague if r.verdict == "below_detection" and r.sigma["upper_open"]]
+    assert both and all(r.statement.endswith("do not exclude the table's largest tension, 4, either)")
+                        for r in both)
 
 
 def test_s0_is_estimated_from_the_data_or_taken_as_given(model):
