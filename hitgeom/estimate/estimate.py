@@ -384,6 +384,10 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
     if model.dropped_s0:
         warnings.append(f"s0 rows {', '.join(f'{v:g}' for v in model.dropped_s0)} of the table are incomplete and "
                         f"left out: s0 is estimated within {model.s0[0]:g}-{model.s0[-1]:g}")
+    if model.filled_points:
+        points = "; ".join(f"{k} at s0 = {a:g}, sigma = {b:g}" for k, a, b in model.filled_points)
+        warnings.append(f"the calibration table has no settled value of {points} (every run there still drifted): "
+                        "interpolated from the neighbouring grid points, with the interpolation error added")
     return EstimateResult(
         sigma=sigma, s0=s0_res, per_signature=per, consistency=consistency, warnings=warnings,
         n_interface_cells=int(n_interface), counts=counts or {"n_interface_cells": int(n_interface)},
@@ -392,6 +396,7 @@ def infer(model: CalibrationModel, values, cov, n_interface, *, s0=None, systema
         calibration={"format": meta.get("format"), "created_with": meta.get("created_with"),
                      "n_runs": meta.get("n_runs"), "planned_runs": planned,
                      "replicated_points": int(model.replicated_points),
+                     "filled_points": [{"signature": k, "s0": a, "sigma": b} for k, a, b in model.filled_points],
                      "s0_range": [float(model.s0[0]), float(model.s0[-1])],
                      "sigma_range": [float(model.sigma[0]), float(model.sigma[-1])],
                      "label_path": meta.get("label_path")},
@@ -405,4 +410,5 @@ def _submodel(model: CalibrationModel, keep) -> CalibrationModel:
                             n_cal=model.n_cal, table=model.table, dropped_s0=model.dropped_s0,
                             interp_sd=None if model.interp_sd is None else model.interp_sd[keep],
                             between_ratio=None if model.between_ratio is None else model.between_ratio[keep],
-                            replicated_points=model.replicated_points)
+                            replicated_points=model.replicated_points,
+                            filled_points=tuple(p for p in model.filled_points if p[0] in {model.names[k] for k in keep}))

@@ -28,13 +28,66 @@ def _interp2(s0, u, values, s0_new, u_new):
 
 
 def _loo_rms(u, mean) -> float:
-    """RMS error of PCHIP along u at each interior grid point left out, over all s0 rows."""
+    """RMS error of PCHIP along u at each interior grid point left out, over all s0 rows (a
+    row's missing points, NaN, are skipped)."""
     errs = []
     for row in mean:
-        for j in range(1, len(u) - 1):
-            keep = np.arange(len(u)) != j
+        ok = np.flatnonzero(np.isfinite(row))
+        for j in ok[1:-1]:
+            keep = ok[ok != j]
             errs.append(float(PchipInterpolator(u[keep], row[keep])(u[j])) - row[j])
     return float(np.sqrt(np.mean(np.square(errs)))) if errs else 0.0
+
+
+def _between(x, y, x0) -> float:
+    """PCHIP through the finite points of y at x0; NaN where x0 is not between two of them."""
+    ok = np.isfinite(y)
+    if ok.sum() < 2 or not x[ok][0] < x0 < x[ok][-1]:
+        return float("nan")
+    return float(PchipInterpolator(x[ok], y[ok])(x0))
+
+
+def _fill_missing(name, s0, u, mean, std, sem):
+    """Fill the grid points of one signature that have no value (every run there still drifted
+    at the end of its protocol, so none was averaged in).
+
+    A missing point is treated as a point left out of the interpolation: its mean, spread and
+    standard error come from PCHIP through the others along sigma in its s0 row (along s0 in its
+    sigma column where it ends its row), and its standard error is widened in quadrature by the
+    signature's leave-one-out RMS error along that axis: what interpolating over a point costs,
+    measured on the points that are there. Nothing is extrapolated: a point at the end of both
+    its row and its column cannot be filled (ValueError).
+
+    Returns ``(mean, std, sem, filled)``, ``filled`` the (signature, s0, sigma) of each filled
+    point.
+    """
+    missing = np.argwhere(~np.isfinite(mean))
+    if len(missing) == 0:
+        return mean, std, sem, []
+    err_u = _loo_rms(u, mean)
+    err_s0 = _loo_rms(s0, mean.T) if len(s0) > 2 else float("nan")
+    out = [a.copy() for a in (mean, std, sem)]
+    filled = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_std, log_sem = np.log(std), np.log(sem)
+    for i, j in missing:
+        err = err_u
+        along = [(u, mean[i], u[j]), (u, log_std[i], u[j]), (u, log_sem[i], u[j])]
+        m = _between(*along[0])
+        if not np.isfinite(m):
+            err = err_s0
+            along = [(s0, mean[:, j], s0[i]), (s0, log_std[:, j], s0[i]), (s0, log_sem[:, j], s0[i])]
+            m = _between(*along[0])
+        if not (np.isfinite(m) and np.isfinite(err)):
+            raise ValueError(f"the calibration table has no settled value of {name} at s0 = {s0[i]:g}, "
+                             f"sigma = {from_u(u[j]):.3g}, at the edge of the grid where it cannot be "
+                             "interpolated: leave that signature out (--signatures) or extend those runs")
+        sd, se = np.exp(_between(*along[1])), np.exp(_between(*along[2]))
+        out[0][i, j] = m
+        out[1][i, j] = sd
+        out[2][i, j] = np.hypot(se if np.isfinite(se) else 0.0, err)
+        filled.append((name, float(s0[i]), float(from_u(u[j]))))
+    return out[0], out[1], out[2], filled
 
 
 @dataclass
@@ -66,6 +119,10 @@ class CalibrationModel:
         ``std`` and ``sem`` miss the run-to-run part.
     replicated_points : int
         Grid points with at least two runs.
+    filled_points : tuple
+        (signature, s0, sigma) of the grid points where that signature has no value (every
+        run there still drifted at the end of its protocol) and was interpolated from the
+        neighbouring points, its standard error widened by the interpolation error.
 
     Notes
     -----
@@ -89,6 +146,7 @@ class CalibrationModel:
     interp_sd: np.ndarray | None = None
     between_ratio: np.ndarray | None = None
     replicated_points: int = 0
+    filled_points: tuple = ()
 
     @property
     def sigma(self) -> np.ndarray:
@@ -127,6 +185,7 @@ class CalibrationModel:
         per_run = agg["n_snapshots"].to_numpy(float).reshape(shape) / runs if "n_snapshots" in agg else np.ones(shape)
         out = {"mean": [], "std": [], "sem": []}
         interp = []
+        filled = []
         for j, k in enumerate(names):
             mean = agg[f"{k}_mean"].to_numpy(float).reshape(shape)
             std = agg[f"{k}_std"].to_numpy(float).reshape(shape)
@@ -139,16 +198,16 @@ class CalibrationModel:
                 lam = ratio[j]
                 std = within * np.sqrt(1.0 + lam)
                 sem = np.fmax(sem, within * np.sqrt((lam + 1.0 / per_run) / runs))
-            if not np.isfinite(mean).all():
-                raise ValueError(f"the calibration table has no value of {k} at some grid points; "
-                                 "leave that signature out (--signatures) or extend the table")
+            # interpolation error along sigma and along s0 (the rows straddle the rigidity
+            # transition, s0* ~ 5.41, where the signatures bend most), from the points that have
+            # values: both halved (leaving a point out doubles the spacing)
+            along_s0 = _loo_rms(s0g, mean.T) if len(s0g) > 2 else 0.0
+            interp.append(np.hypot(_loo_rms(ug, mean), along_s0) / 2.0)
+            mean, std, sem, more = _fill_missing(k, s0g, ug, mean, std, sem)
+            filled += more
             floor = 1e-6 * max(1.0, float(np.nanmax(np.abs(mean))))
             std = np.where(np.isfinite(std) & (std > floor), std, np.nanmax(std) if np.isfinite(std).any() else floor)
             sem = np.where(np.isfinite(sem) & (sem > 0), sem, std)
-            # along sigma and along s0 (the rows straddle the rigidity transition, s0* ~ 5.41,
-            # where the signatures bend most): both halved (leaving a point out doubles the spacing)
-            along_s0 = _loo_rms(s0g, mean.T) if len(s0g) > 2 else 0.0
-            interp.append(np.hypot(_loo_rms(ug, mean), along_s0) / 2.0)
             out["mean"].append(_interp2(s0g, ug, mean, s0f, uf))
             out["std"].append(np.exp(_interp2(s0g, ug, np.log(std), s0f, uf)))
             out["sem"].append(np.exp(_interp2(s0g, ug, np.log(sem), s0f, uf)))
@@ -156,7 +215,8 @@ class CalibrationModel:
         return cls(names=tuple(names), s0=s0f, u=uf, mean=np.stack(out["mean"], axis=-1),
                    std=np.stack(out["std"], axis=-1), sem=np.stack(out["sem"], axis=-1),
                    n_cal=_interp2(s0g, ug, ncal, s0f, uf), table=table, dropped_s0=tuple(dropped),
-                   interp_sd=np.array(interp), between_ratio=ratio, replicated_points=replicated)
+                   interp_sd=np.array(interp), between_ratio=ratio, replicated_points=replicated,
+                   filled_points=tuple(filled))
 
 
 def _between_ratio(table: CalibrationTable, names):

@@ -287,3 +287,40 @@ def test_untensed_readings_of_the_shipped_table_and_the_tense_test(tmp_path):
     mf.loc[0, "ci_low"] = lim - 0.01
     mf.loc[2, "ci_high"] = dz + 0.01
     assert _tense_readings(mf, src) == ()
+
+
+def test_a_grid_point_where_every_run_drifted_is_interpolated_with_its_error():
+    """A signature with no settled value at a grid point is filled from its neighbours (never
+    extrapolated), its standard error widened by the leave-one-out interpolation error, and the
+    estimate says so; a corner point cannot be filled."""
+    full = CalibrationModel.from_table(syn.table(), syn.NAMES)
+    t = syn.table()
+    g = t.aggregate
+    hole = (g.s0 == 5.5) & (g.sigma == 0.6)
+    for col in ("a_mean", "a_std", "a_sem"):
+        g.loc[hole, col] = np.nan
+    m = CalibrationModel.from_table(t, syn.NAMES)
+    assert m.filled_points == (("a", 5.5, 0.6),)
+    i, j = np.argmin(abs(m.s0 - 5.5)), np.argmin(abs(m.u - to_u(0.6)))
+    k = syn.NAMES.index("a")
+    truth = syn.curves(5.5, 0.6)["a"]
+    err = m.sem[i, j, k] - full.sem[i, j, k]
+    assert err > 0  # wider than where the point was measured
+    assert abs(m.mean[i, j, k] - truth) < 3 * m.sem[i, j, k]
+    assert abs(m.mean[i, j, k] - truth) > 1e-4  # really interpolated, not the truth put back
+    # the other signatures and the other points are untouched
+    np.testing.assert_array_equal(m.mean[..., 0], full.mean[..., 0])
+    r = infer(m, *syn.draw(np.random.default_rng(0), 5.5, 0.6, 250), 250)
+    assert any("no settled value of a at s0 = 5.5, sigma = 0.6" in w for w in r.warnings)
+    assert r.to_dict()["calibration"]["filled_points"] == [{"signature": "a", "s0": 5.5, "sigma": 0.6}]
+    # at the end of its row it is filled along s0
+    e = syn.table()
+    g = e.aggregate
+    g.loc[(g.s0 == 5.5) & (g.sigma == 4.0), "b_mean"] = np.nan
+    assert CalibrationModel.from_table(e, syn.NAMES).filled_points == (("b", 5.5, 4.0),)
+    # a corner has neither neighbour on both sides
+    c = syn.table()
+    g = c.aggregate
+    g.loc[(g.s0 == 5.3) & (g.sigma == 0.0), "c_mean"] = np.nan
+    with pytest.raises(ValueError, match="no settled value of c at s0 = 5.3, sigma = 0"):
+        CalibrationModel.from_table(c, syn.NAMES)
