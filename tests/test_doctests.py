@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["hitgeom.geometry.tessellation", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run",
+MODULES = ["hitgeom.geometry.voronoi", "hitgeom.geometry.kinetic", "hitgeom.sim.energy", "hitgeom.sim.run",
            "hitgeom.sim.initial", "hitgeom.sim.io", "hitgeom.sim.minimize", "hitgeom.signatures_registry",
            "hitgeom.paper.toy.bcc_slides"]
 

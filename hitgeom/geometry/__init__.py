@@ -9,6 +9,7 @@ puts points into it.
 
 from ._validate import GeometryError, as_box, wrap
 from .sparse import SparseGradient
-from .tessellation import ZERO_AREA_TOL, Tessellation, tessellate
+from .tessellation import ZERO_AREA_TOL, Tessellation
+from .voronoi import tessellate
 
 __all__ = ["GeometryError", "SparseGradient", "Tessellation", "ZERO_AREA_TOL", "as_box", "tessellate", "wrap"]

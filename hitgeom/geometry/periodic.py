@@ -38,6 +38,7 @@ from . import _periodic_insert as PI
 from . import _periodic_voronoi as PV
 from ._bowyer_watson import morton_order
 from ._arrays import Facets, Mesh
+from ._facet_order import facet_keys, matching_order, permute_csr
 from ._triangulate import FLAT_TOL, Triangulation, _grid, triangulate
 from ._validate import as_box, as_points, as_weights, wrap
 from .tessellation import ZERO_AREA_TOL, VoronoiCells
@@ -567,6 +568,7 @@ class PeriodicVoronoi(VoronoiCells):
         self.facet_normals = _readonly(nrm)
         self._moments = None
         self._neighbors = None
+        self._ring_data = None
 
     @property
     def points(self) -> np.ndarray:
@@ -591,20 +593,50 @@ class PeriodicVoronoi(VoronoiCells):
     @property
     def diagnostics(self) -> dict:
         """How it was built, in the keys of :attr:`Tessellation.diagnostics` that apply:
-        ``method`` ("periodic") and ``n_tetrahedra``."""
-        return {"method": "periodic", "n_tetrahedra": int(self._tri[-1])}
+        ``method`` ("periodic"), ``n_tetrahedra`` and ``n_flat_tetrahedra`` (those whose
+        circumcentre is a neighbour's)."""
+        src, K = self._tri[8], int(self._tri[10])
+        return {"method": "periodic", "n_tetrahedra": K,
+                "n_flat_tetrahedra": int(np.count_nonzero(src[:K] != np.arange(K)))}
 
-    def _cell_moments(self):
-        """Centroids and gyration tensors, from the facet rings (walked on first use: dynamics
-        does not need them) and the integrals of :func:`._moments.cell_moments`."""
-        if self._moments is None:
+    def _rings(self):
+        """The facet rings (:func:`._periodic_voronoi.facet_rings`), walked on first use
+        (dynamics does not need them)."""
+        if self._ring_data is None:
             self._require_current()
             X, box, V, O, NB, NF, H, U, src, E, K = self._tri
-            n = self._n
-            fa, fb, fs, ptr, ring, Hr, P2, n_open = PV.facet_rings(X, box, V, O, NB, H, K, n)
-            if n_open:
-                raise RuntimeError(f"{n_open} facet rings did not close: the periodic triangulation is broken "
+            rings = PV.facet_rings(X, box, V, O, NB, H, K, self._n)
+            if rings[-1]:
+                raise RuntimeError(f"{rings[-1]} facet rings did not close: the periodic triangulation is broken "
                                    "(PeriodicTriangulation.check() says where)")
+            self._ring_data = rings[:-1]
+        return self._ring_data
+
+    def ring_vertices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every facet's ring of Voronoi vertices in cyclic order, in the facets' order.
+
+        Returns
+        -------
+        ptr : (F + 1,) int64 ndarray
+            Offsets into ``coords``.
+        coords : (R, 3) float64 ndarray
+            The ring's vertices (circumcentres, length units) in the frame of the facet's cell
+            ``i``; coincident circumcentres (cospherical clusters) appear once per tetrahedron.
+        """
+        fa, fb, fs, ptr, ring, Hr, P2 = self._rings()
+        keys = facet_keys(np.stack([fa, fb], axis=1), fs, self._n)
+        perm = matching_order(keys, facet_keys(self.facet_pairs, self.facet_shifts, self._n))
+        if perm is None:  # pragma: no cover - both list the edge table's facets
+            raise RuntimeError("the facet rings and the edge table list different facets: the periodic "
+                               "triangulation is broken (PeriodicTriangulation.check() says where)")
+        return permute_csr(ptr, Hr, perm)
+
+    def _cell_moments(self):
+        """Centroids and gyration tensors, from the facet rings and the integrals of
+        :func:`._moments.cell_moments`."""
+        if self._moments is None:
+            fa, fb, fs, ptr, ring, Hr, P2 = self._rings()
+            n = self._n
             F, R = fa.shape[0], ring.shape[0]
             # the rings laid out for the kernels of ._moments: ring k's vertex is Hr[k], facet f's
             # centres are rows 2 f, 2 f + 1 of P2

@@ -6,8 +6,9 @@ import numpy as np
 
 from . import _gradients, _moments, _rings
 from ._arrays import Facets, Mesh
+from ._facet_order import facet_keys, matching_order, permute_csr
 from ._triangulate import triangulate
-from ._validate import GeometryError, as_box, as_points, as_weights, wrap
+from ._validate import GeometryError, as_weights, wrap
 from .neighbours import neighbour_csr
 from .sparse import SparseGradient
 
@@ -117,13 +118,30 @@ class Tessellation(VoronoiCells):
     """
 
     def __init__(self, points: np.ndarray, box: np.ndarray, *, zero_area_tol: float = ZERO_AREA_TOL,
-                 method: str = "auto", triangulation=None):
+                 method: str = "auto", triangulation=None, periodic=None):
         self._box = box
         self._points = points
         n = points.shape[0]
         spacing = float(np.prod(box) / n) ** (1.0 / 3.0)
         self._spacing = spacing
         self._zero_tol = zero_area_tol * spacing**2
+        self._periodic = periodic
+        self._tri = self._mesh = self._facets = None
+        self._moments = self._grad = self._neighbors = self._vertices = None
+        if periodic is not None:
+            # the periodic triangulation's cells (hitgeom.geometry.periodic.PeriodicVoronoi): the
+            # extended set's rings are built only where the sparse gradients need them
+            self._facet_pairs, self._facet_shifts = periodic.facet_pairs, periodic.facet_shifts
+            self._facet_areas, self._facet_centroids = periodic.facet_areas, periodic.facet_centroids
+            self._facet_normals = periodic.facet_normals
+            self._volumes, self._areas, self._n_faces = periodic.volumes, periodic.areas, periodic.n_faces
+            return
+        self._adopt(*self._build(method, triangulation))
+
+    def _build(self, method, triangulation):
+        """The extended set's triangulation (``triangulation`` where given and its cells close)
+        and its geometry (:meth:`_geometry`)."""
+        points, box = self._points, self._box
         tri = triangulate(points, box, method) if triangulation is None else triangulation
         built = self._geometry(tri, VOLUME_RTOL if tri.method == "bowyer-watson" else QHULL_VOLUME_RTOL)
         if built is None and triangulation is not None:
@@ -141,6 +159,11 @@ class Tessellation(VoronoiCells):
                 f"{QHULL_VOLUME_RTOL:g}: the configuration is too close to degenerate for double "
                 "precision (perturb it slightly)"
             )
+        return tri, built
+
+    def _adopt(self, tri, built) -> None:
+        """Take every cell and facet array from the extended set's triangulation."""
+        self._periodic = None
         self._tri = tri
         mesh, facets, nrm, vol, surf, nf = built
         self._mesh, self._facets = mesh, facets
@@ -157,10 +180,7 @@ class Tessellation(VoronoiCells):
         self._volumes = _readonly(vol)
         self._areas = _readonly(surf)
         self._n_faces = _readonly(nf)
-        self._moments = None
-        self._grad = None
-        self._neighbors = None
-        self._vertices = None
+        self._moments = self._grad = self._neighbors = self._vertices = None
 
     def _geometry(self, tri, rtol):
         """Facets and cells from a triangulation; None if the cells do not fill the box to
@@ -177,6 +197,29 @@ class Tessellation(VoronoiCells):
         if not (vol > 0).all() or abs(vol.sum() - box_volume) > rtol * box_volume:
             return None
         return mesh, facets, nrm, vol, surf, nf
+
+    def _extended_rings(self):
+        """The extended set's mesh and facet rings (:class:`._arrays.Mesh`, :class:`._arrays.Facets`),
+        in this tessellation's facet order. A tessellation of the periodic triangulation builds
+        them on first use; where a near-tie (a tiny facet of a sliver) came out the other way
+        there, the extended set's tessellation replaces it whole (the two agree to the tiny
+        facet's area)."""
+        if self._mesh is None:
+            tri, built = self._build("auto", None)
+            mesh, facets = built[0], built[1]
+            n = self.n_cells
+            pairs = np.stack([facets.fa, tri.idx[facets.fb]], axis=1)
+            perm = matching_order(facet_keys(pairs, tri.shifts[facets.fb], n),
+                                  facet_keys(self._facet_pairs, self._facet_shifts, n))
+            if perm is None:
+                self._adopt(tri, built)
+            else:
+                ptr, ring = permute_csr(facets.ptr, facets.ring, perm)
+                self._tri, self._mesh = tri, mesh
+                self._facets = Facets(facets.fa[perm], facets.fb[perm], ptr, ring, facets.avec[perm],
+                                      facets.area[perm], facets.cen[perm])
+                self._fb, self._ptr, self._ring = self._facets.fb, ptr, ring
+        return self._mesh, self._facets
 
     # ------------------------------------------------------------------ basic data
     @property
@@ -218,9 +261,12 @@ class Tessellation(VoronoiCells):
     def _cell_moments(self):
         """Centroids and gyration tensors, computed on first use (forces do not need them)."""
         if self._moments is None:
-            cen, gyr = _moments.centroids_and_gyration(self._points, self._mesh, self._facets, self.n_cells,
-                                                       self._zero_tol)
-            self._moments = (_readonly(cen), _readonly(gyr))
+            if self._periodic is not None:
+                self._moments = (self._periodic.centroids, self._periodic.gyration_tensors)
+            else:
+                cen, gyr = _moments.centroids_and_gyration(self._points, self._mesh, self._facets, self.n_cells,
+                                                           self._zero_tol)
+                self._moments = (_readonly(cen), _readonly(gyr))
         return self._moments
 
     # ------------------------------------------------------------------ facets
@@ -252,20 +298,21 @@ class Tessellation(VoronoiCells):
 
     def _vertex_csr(self):
         if self._vertices is None:
-            tri = self._tri
-            used = tri.src[self._ring]
-            coords = tri.H[used]
+            if self._periodic is not None:
+                ptr, coords = self._periodic.ring_vertices()
+            else:
+                ptr, coords = self._ptr, self._tri.H[self._tri.src[self._ring]]
             # merge circumcentres that coincide (cospherical clusters): one vertex each
             key = np.round(coords / (1e-9 * self._spacing)).astype(np.int64)
             _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
             ids = inv.ravel()
             verts = coords[first]
             # drop consecutive repeats in each ring (cyclically)
-            fid = np.repeat(np.arange(self.n_facets), np.diff(self._ptr))
+            fid = np.repeat(np.arange(self.n_facets), np.diff(ptr))
             prev = np.empty_like(ids)
             prev[1:] = ids[:-1]
-            starts = self._ptr[:-1]
-            ends = self._ptr[1:] - 1
+            starts = ptr[:-1]
+            ends = ptr[1:] - 1
             prev[starts] = ids[ends]
             keep = ids != prev
             # a ring whose vertices all coincide keeps one vertex
@@ -302,8 +349,9 @@ class Tessellation(VoronoiCells):
     def _gradients(self):
         if self._grad is None:
             n = self.n_cells
-            vr, vc, vv = _gradients.volume_gradient(self._mesh, self._facets)
-            ar, ac, av = _gradients.facet_area_gradient(self._mesh, self._facets, self._zero_tol)
+            mesh, facets = self._extended_rings()
+            vr, vc, vv = _gradients.volume_gradient(mesh, facets)
+            ar, ac, av = _gradients.facet_area_gradient(mesh, facets, self._zero_tol)
             self._grad = (
                 SparseGradient(_readonly(vr), _readonly(vc), _readonly(vv), (n, n)),
                 SparseGradient(_readonly(ar), _readonly(ac), _readonly(av), (self.n_facets, n)),
@@ -354,6 +402,8 @@ class Tessellation(VoronoiCells):
         wv = as_weights(volume_weights, n, "volume_weights")
         ws = as_weights(area_weights, n, "area_weights")
         wf = as_weights(facet_weights, f, "facet_weights")
+        if self._periodic is not None:
+            return self._periodic.gradient(wv, ws, wf)
         return _gradients.weighted_gradient(self._mesh, self._facets, self._zero_tol, wv, ws, wf, n)
 
     # ------------------------------------------------------------------ tables
@@ -392,7 +442,12 @@ class Tessellation(VoronoiCells):
     @property
     def diagnostics(self) -> dict:
         """How the triangulation was built: method ("bowyer-watson" or Qhull and its options),
-        image padding, extended point count, images added beyond the padding, flat tetrahedra."""
+        image padding, extended point count, images added beyond the padding, flat tetrahedra.
+        A tessellation of the periodic triangulation of the points (``method`` "periodic": no
+        image padding) has the keys that apply: ``method``, ``n_tetrahedra`` and
+        ``n_flat_tetrahedra``."""
+        if self._periodic is not None:
+            return self._periodic.diagnostics
         tri = self._tri
         return {
             "image_width": tri.width,
@@ -406,50 +461,3 @@ class Tessellation(VoronoiCells):
     def __repr__(self) -> str:
         L = ", ".join(f"{v:g}" for v in self._box)
         return f"<Tessellation of {self.n_cells} cells, {self.n_facets} facets, box ({L})>"
-
-
-def tessellate(points, box, *, gradients: bool = False, zero_area_tol: float = ZERO_AREA_TOL,
-               method: str = "auto") -> Tessellation:
-    """Periodic 3D Voronoi tessellation of ``points`` in ``box``.
-
-    Parameters
-    ----------
-    points : (N, 3) array_like of float
-        Cell centres. Points outside [0, L) are wrapped into the box.
-    box : float or (3,) array_like of float
-        Cubic side length or (Lx, Ly, Lz).
-    gradients : bool, optional
-        Compute the sparse volume, surface and facet-area gradients now (they are otherwise
-        computed on first use).
-    zero_area_tol : float, optional
-        Facets with area at most ``zero_area_tol * l0**2`` count as zero-area facets.
-    method : {"auto", "qhull"}, optional
-        Delaunay engine. "auto" uses hitgeom's numba Bowyer-Watson and falls back to Qhull
-        (``scipy.spatial.Delaunay``) wherever its floating-point predicates cannot vouch for
-        the result (degenerate lattices, near-ties); "qhull" always uses Qhull. Both give the
-        same tessellation.
-
-    Returns
-    -------
-    Tessellation
-
-    Raises
-    ------
-    ValueError
-        For a bad shape, NaN or infinite coordinates, a non-positive box or coincident points.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from hitgeom.geometry import tessellate
-    >>> rng = np.random.default_rng(0)
-    >>> t = tessellate(rng.uniform(0, 4, (64, 3)), 4.0)
-    >>> round(float(t.volumes.sum()), 10)
-    64.0
-    """
-    b = as_box(box)
-    p = wrap(as_points(points), b)
-    t = Tessellation(p, b, zero_area_tol=zero_area_tol, method=method)
-    if gradients:
-        t.compute_gradients()
-    return t
