@@ -11,7 +11,8 @@ def cell_polygons(tess):
     """Every cell's surface as polygons in the cell's own (unwrapped) frame.
 
     Each facet appears twice, once per cell, so a cell's polygons close around it even across
-    the periodic boundary. Returns ``points`` (P, 3), a dict ``{k: (n_k, k) connectivity}`` of
+    the periodic boundary; every polygon turns counterclockwise seen from outside its cell (its
+    normal points out), as mesh tools expect of a closed surface. Returns ``points`` (P, 3), a dict ``{k: (n_k, k) connectivity}`` of
     polygons by vertex count, and for each block the owning ``cell`` and the ``facet`` index.
     """
     verts, off, ids = tess._vertex_csr()

@@ -27,6 +27,23 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _counterclockwise(ptr: np.ndarray, coords: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """The rings (CSR ``ptr`` into ``coords``) each turned counterclockwise about its facet's
+    normal (its area vector, Newell's sum about the ring's first vertex, along the normal)."""
+    lengths = np.diff(ptr)
+    if coords.shape[0] == 0:
+        return coords
+    starts, ends = ptr[:-1], ptr[1:] - 1
+    seg = np.repeat(np.arange(len(lengths)), lengths)
+    pos = np.arange(coords.shape[0])
+    nxt = pos + 1
+    nxt[ends] = starts
+    base = coords[starts][seg]
+    area = np.add.reduceat(np.cross(coords - base, coords[nxt] - base), starts, axis=0)
+    flip = np.einsum("ij,ij->i", area, normals) < 0.0
+    return coords[np.where(flip[seg], starts[seg] + ends[seg] - pos, pos)]
+
+
 class VoronoiCells:
     """What every periodic Voronoi tessellation derives from its volumes, areas, facets and
     moments: :class:`Tessellation` and :class:`~hitgeom.geometry.periodic.PeriodicVoronoi` share
@@ -302,6 +319,7 @@ class Tessellation(VoronoiCells):
                 ptr, coords = self._periodic.ring_vertices()
             else:
                 ptr, coords = self._ptr, self._tri.H[self._tri.src[self._ring]]
+            coords = _counterclockwise(ptr, coords, self._facet_normals)
             # merge circumcentres that coincide (cospherical clusters): one vertex each
             key = np.round(coords / (1e-9 * self._spacing)).astype(np.int64)
             _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
@@ -336,12 +354,15 @@ class Tessellation(VoronoiCells):
 
     @property
     def facet_vertex_indices(self) -> np.ndarray:
-        """Each facet's ring of vertex indices in cyclic order (CSR with
-        :attr:`facet_vertex_offsets`). Coordinates are in the frame of the facet's cell i."""
+        """Each facet's ring of vertex indices in cyclic order, counterclockwise about the facet's
+        normal (from cell i towards cell j: the polygon's area vector points out of cell i), in
+        CSR form with :attr:`facet_vertex_offsets`. Coordinates are in the frame of the facet's
+        cell i."""
         return self._vertex_csr()[2]
 
     def facet_polygon(self, f: int) -> np.ndarray:
-        """(k, 3) vertices of facet ``f`` in cyclic order, in the frame of its cell i."""
+        """(k, 3) vertices of facet ``f`` in cyclic order (counterclockwise about its normal), in
+        the frame of its cell i."""
         verts, off, ids = self._vertex_csr()
         return verts[ids[off[f] : off[f + 1]]]
 

@@ -47,14 +47,11 @@ def test_the_periodic_and_image_shell_engines_give_the_same_cells_facets_and_gra
     np.testing.assert_allclose(a.facet_normals[perm], b.facet_normals, rtol=0, atol=1e-10)
     np.testing.assert_allclose(a.centroids, b.centroids, rtol=0, atol=1e-13)
     np.testing.assert_allclose(a.gyration_tensors, b.gyration_tensors, rtol=0, atol=1e-13)
-    for f, g in zip(perm[:200], range(200)):  # the same polygon, from anywhere, either way round
+    for f, g in zip(perm[:200], range(200)):  # the same polygon, the same way round, from anywhere
         pa, pb = a.facet_polygon(f), b.facet_polygon(g)
         assert len(pa) == len(pb)
         start = int(np.argmin(np.linalg.norm(pa - pb[0], axis=1)))
-        pa = np.roll(pa, -start, axis=0)
-        if len(pa) > 2 and np.linalg.norm(pa[1] - pb[1]) > 1e-9:
-            pa = np.concatenate([pa[:1], pa[1:][::-1]])
-        np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(np.roll(pa, -start, axis=0), pb, rtol=0, atol=1e-10)
     rng = np.random.default_rng(0)
     wv, ws, wf = rng.normal(size=300), rng.normal(size=300), rng.normal(size=a.n_facets)
     np.testing.assert_allclose(a.gradient(wv, ws, wf), b.gradient(wv, ws, wf[perm]), rtol=0, atol=1e-12)

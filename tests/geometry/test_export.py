@@ -15,8 +15,10 @@ def _poly_area(P):
     return 0.5 * np.linalg.norm(cr, axis=1)
 
 
-@pytest.mark.parametrize("n", [8, 64])
+@pytest.mark.parametrize("n", [8, 64, 200])  # 200: the periodic triangulation's rings
 def test_polygons_rebuild_each_cells_surface_and_volume_in_its_frame(n):
+    """Each polygon turns counterclockwise seen from outside its cell: the signed pyramids from
+    the cell's point sum to its volume."""
     p, box = data.random_points(n, seed=2)
     t = tessellate(p, box)
     pts, blocks, cell_of, _ = cell_polygons(t)
@@ -30,7 +32,7 @@ def test_polygons_rebuild_each_cells_surface_and_volume_in_its_frame(n):
         c = P.mean(axis=1)
         nrm = sum(np.cross(P[:, j], P[:, (j + 1) % k]) for j in range(k))
         nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-        h = np.abs(np.einsum("ij,ij->i", c - t.points[cell_of[k]], nrm))
+        h = np.einsum("ij,ij->i", c - t.points[cell_of[k]], nrm)  # > 0: the normal points out
         np.add.at(vol, cell_of[k], a * h / 3.0)
     np.testing.assert_allclose(area, t.areas, rtol=1e-10)
     np.testing.assert_allclose(vol, t.volumes, rtol=1e-10)
