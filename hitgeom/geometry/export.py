@@ -20,13 +20,15 @@ def cell_polygons(tess):
     pairs, shifts = tess.facet_pairs, tess.facet_shifts
     keep = (~tess.facet_zero_area) & (sizes >= 3)
     f_idx = np.flatnonzero(keep)
-    ring = np.concatenate([np.arange(off[f], off[f + 1]) for f in f_idx]) if len(f_idx) else np.zeros(0, int)
+    lengths = sizes[f_idx]
+    start = np.zeros(len(f_idx), dtype=np.int64)  # where each kept ring starts in the output
+    np.cumsum(lengths[:-1], out=start[1:])
+    ring = np.repeat(off[f_idx] - start, lengths) + np.arange(int(lengths.sum()))
     coords_i = verts[ids[ring]]
-    owner_f = np.repeat(f_idx, sizes[f_idx])
+    owner_f = np.repeat(f_idx, lengths)
     coords_j = coords_i - shifts[owner_f] * tess.box  # the same facet in the frame of cell j
     points = np.concatenate([coords_i, coords_j])
     n = len(coords_i)
-    start = np.concatenate([[0], np.cumsum(sizes[f_idx])[:-1]]) if len(f_idx) else np.zeros(0, int)
     blocks, cell_of, facet_of = {}, {}, {}
     for k in np.unique(sizes[f_idx]):
         sel = sizes[f_idx] == k
