@@ -18,15 +18,20 @@ NAME = "warmup"
 HELP = ("Compile hitgeom's numba kernels now (on a tiny tissue) so that the first real command does not "
         "spend minutes compiling; prints the measured time. Needed once per install.")
 
-#: the modules whose kernels the warmup compiles (the local re-triangulation of the kinetic
-#: engine, reached only when flips cannot mend a region, is compiled when it is first needed)
+#: the modules whose kernels the warmup compiles: what tessellate (both engines), measure and a
+#: kinetic run use. The local re-triangulation of the kinetic engine, reached only when flips
+#: cannot mend a region, and the periodic engine's flip repair (``_periodic_flips``, minutes to
+#: compile; a run with ``engine = "periodic"`` and a fresh periodic build where a near-tie needs
+#: a flip reach it) are compiled when they are first needed
 MODULES = ("hitgeom.geometry._bowyer_watson", "hitgeom.geometry._flips", "hitgeom.geometry._simplex",
            "hitgeom.geometry._verify", "hitgeom.geometry._grid", "hitgeom.geometry._rings", "hitgeom.geometry._moments",
            "hitgeom.geometry._gradients", "hitgeom.geometry._images", "hitgeom.geometry._triangulate",
-           "hitgeom.geometry.kinetic", "hitgeom.sim.dynamics", "hitgeom.measure.smoothing")
+           "hitgeom.geometry._periodic_build", "hitgeom.geometry._periodic_insert",
+           "hitgeom.geometry._periodic_voronoi", "hitgeom.geometry.kinetic", "hitgeom.sim.dynamics",
+           "hitgeom.measure.smoothing")
 #: the time a cold compile took on two cores (hitgeom warmup, numba 0.6x): the estimate the
 #: first-run message gives
-TYPICAL_S = 60
+TYPICAL_S = 90
 
 
 def kernels() -> dict:
@@ -58,11 +63,13 @@ def cold_kernels() -> list:
 
 
 def compile_kernels() -> float:
-    """Call every kernel of :data:`MODULES` on a tiny tissue (64 cells); returns the seconds taken."""
+    """Call every kernel of :data:`MODULES` on tiny tissues (64 cells, and 200 for the periodic
+    triangulation); returns the seconds taken."""
     import numpy as np
 
     from .. import data, measure
     from ..geometry import tessellate
+    from ..geometry.periodic import INSERT_MIN, PeriodicTriangulation
     from ..sim import SimParams, Simulation, energy_and_forces, minimize
 
     t0 = time.perf_counter()
@@ -70,6 +77,11 @@ def compile_kernels() -> float:
     types = (points[:, 2] >= box[2] / 2).astype(np.int64)
     t = tessellate(points, box, gradients=True)
     t.gradient(2 * (t.volumes - 1), 2 * (t.areas - 5.5))
+    many, big = data.random_points(INSERT_MIN + 72, seed=0)  # the periodic triangulation's path
+    t = tessellate(many, big)
+    t.gradient(2 * (t.volumes - 1), 2 * (t.areas - 5.5))
+    t.centroids  # noqa: B018 - the facet rings
+    PeriodicTriangulation.from_points(many, big).check()
     energy_and_forces(points, types, box, s0=5.5, sigma=1.0)
     minimize(points, types, box, s0=5.5, sigma=1.0, method="fire", max_iter=20, polish=False)
     with tempfile.TemporaryDirectory(prefix="hitgeom-warmup-") as tmp:

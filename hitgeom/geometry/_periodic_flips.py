@@ -110,6 +110,38 @@ def violates(X, box, V, O, NB, NF, C, R2, t, k):
 
 
 @njit(cache=True, inline="always")
+def _violated_below(X, box, V, O, NB, NF, C, R2, t):
+    """Whether the apex of a neighbour of t of smaller index lies strictly inside t's sphere
+    (each face tested once, from its tetrahedron of larger index, whose sphere is the one
+    computed later in a pass over 0 .. K-1)."""
+    lim = R2[t] * (1.0 - INSPHERE_RTOL)
+    viol = False
+    for k in range(4):
+        n = NB[t, k]
+        if n < t and R2[n] >= 0.0:
+            _, _, _, _, q = _apex_position(X, box, V, O, NB, NF, t, k)
+            dq = (q[0] - C[t, 0]) ** 2 + (q[1] - C[t, 1]) ** 2 + (q[2] - C[t, 2]) ** 2
+            viol |= dq < lim
+    return viol
+
+
+@njit(cache=True)
+def needs_repair(X, box, V, O, NB, NF, K):
+    """Whether :func:`repair` would change anything at the present positions: a tetrahedron flat
+    or inverted, or a face whose neighbour's apex lies strictly inside the sphere (its first
+    pass, without the work arrays: a kernel that compiles in seconds where :func:`repair`
+    takes minutes)."""
+    C = np.empty((K, 3))
+    R2 = np.empty(K)
+    for t in range(K):
+        if not sphere(X, box, V, O, C, R2, t):
+            return True
+        if _violated_below(X, box, V, O, NB, NF, C, R2, t):
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
 def _work_position(X, box, wv, wo, q):
     v = wv[q]
     return (X[v, 0] + wo[q, 0] * box[0], X[v, 1] + wo[q, 1] * box[1], X[v, 2] + wo[q, 2] * box[2])
@@ -996,15 +1028,7 @@ def repair(X, box, V, O, NB, NF, et, K, max_flips, local):
             stack[S - 1 - n_inv] = t
             n_inv += 1
             continue
-        lim = R2[t] * (1.0 - INSPHERE_RTOL)
-        viol = False
-        for k in range(4):
-            n = NB[t, k]
-            if n < t and R2[n] >= 0.0:
-                _, _, _, _, q = _apex_position(X, box, V, O, NB, NF, t, k)
-                dq = (q[0] - C[t, 0]) ** 2 + (q[1] - C[t, 1]) ** 2 + (q[2] - C[t, 2]) ** 2
-                viol |= dq < lim
-        if viol:
+        if _violated_below(X, box, V, O, NB, NF, C, R2, t):
             stack[top] = t
             top += 1
     inverted = np.empty(n_inv, dtype=np.int64)

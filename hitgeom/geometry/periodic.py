@@ -207,7 +207,7 @@ class PeriodicTriangulation:
         tri = cls(X.copy(), np.asarray(box, dtype=np.float64), V, O, NB, NF, K, E, FE, F)
         # every face's empty-sphere test once more, as a repair would (the insertions' predicates
         # are not exact): a near-tie that came out the wrong way is flipped here
-        if tri._flip() != PF.OK:
+        if PF.needs_repair(tri._X, tri._box, V, O, NB, NF, K) and tri._flip() != PF.OK:
             return None
         tri.counters.update({k: 0 for k in tri.counters})
         return tri

@@ -35,11 +35,10 @@ def test_every_kernel_is_cached_and_the_warmup_covers_them():
         if disp.targetoptions.get("inline", "never") == "never" and module not in warmup.MODULES:
             outside.add(module)
     assert uncached == []
-    # reached only by rare repairs, or (the periodic triangulation) only by runs with
+    # reached only by rare repairs, or (the periodic engine's flip repair) only by runs with
     # engine = "periodic": compiled when needed
-    assert outside <= {"hitgeom.geometry._local", "hitgeom.geometry._periodic_build",
-                       "hitgeom.geometry._periodic_voronoi", "hitgeom.geometry._periodic_flips",
-                       "hitgeom.geometry._periodic_local", "hitgeom.geometry._periodic_insert"}
+    assert outside <= {"hitgeom.geometry._local", "hitgeom.geometry._periodic_flips",
+                       "hitgeom.geometry._periodic_local"}
 
 
 def test_a_warm_cache_is_seen_as_warm(capsys):

@@ -237,6 +237,25 @@ def test_repair_after_random_displacements_equals_fresh_build(eps):
     np.testing.assert_array_equal(v.n_faces, t.n_faces)
 
 
+def test_needs_repair_says_what_the_repair_would_do():
+    """The light check a fresh build runs instead of the repair (whose kernel takes minutes to
+    compile): False on a Delaunay triangulation, True after a move that needs flips, and
+    False again once they are made."""
+    p, box = data.random_points(300, seed=4)
+    pt = PeriodicTriangulation.from_points(p, box)
+
+    def needs(tri):
+        return PF.needs_repair(tri._X, tri._box, tri._V, tri._O, tri._NB, tri._NF, tri.n_tets)
+
+    assert not needs(pt)
+    moved = pt.copy()
+    moved._X[:] = moved._X + np.random.default_rng(3).normal(scale=0.05, size=moved._X.shape)
+    assert needs(moved)
+    flips = moved.counters["flips"]
+    assert moved._flip() == PF.OK and moved.counters["flips"] > flips
+    assert not needs(moved)
+
+
 def test_failed_repair_is_reported_and_update_rebuilds():
     """A move too large for flips (a third of a spacing per axis) fails, even bisected; update
     then rebuilds, and the result is the fresh build's."""
